@@ -1,0 +1,9 @@
+//! `uvlm-core`: unsteady vortex-lattice (wings) and source–doublet panel (body) aerodynamics for flapping-wing
+//! micro air vehicles. Pure Rust; the Python bindings live in `crates/fwmav-py`.
+//!
+//! Frames: G is the inertial ground frame (z up). Each surface has a local frame in which its mesh is given; the
+//! caller supplies every step the pose of that local frame in G. All quantities are SI.
+
+pub mod error;
+
+pub use error::{ErrorKind, Result, UvlmError};

@@ -1,0 +1,49 @@
+"""The ``fwmav`` command line. Each subcommand lives in a module of :mod:`fwmav.commands` that defines
+``register(subparsers)``; this file only discovers and dispatches them."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import pkgutil
+import sys
+
+from fwmav.errors import FwmavError
+
+
+def build_parser() -> argparse.ArgumentParser:
+    import fwmav
+    import fwmav.commands as commands
+
+    parser = argparse.ArgumentParser(
+        prog="fwmav",
+        description="Flight simulation and climbing-trajectory design for flapping-wing micro air vehicles.",
+    )
+    parser.add_argument("--version", action="version", version=f"fwmav {fwmav.__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for info in sorted(pkgutil.iter_modules(commands.__path__), key=lambda m: m.name):
+        if info.name.startswith("_"):
+            continue
+        module = importlib.import_module(f"{commands.__name__}.{info.name}")
+        module.register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "command", None):
+        parser.print_help()
+        return 2
+    try:
+        return int(args.func(args) or 0)
+    except FwmavError as exc:
+        print(f"fwmav {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"fwmav {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,136 @@
+"""The registry of validation cases behind ``fwmav validate`` and the pytest suite.
+
+A case is a function ``f(quick: bool) -> list[CaseResult]`` registered with :func:`case`. Each result compares one
+computed quantity with a reference (an analytic solution, a conservation law, a convergence order or an independent
+code) under a stated tolerance, and says why the tolerance is fair. ``quick=True`` runs a coarser version that still
+has to pass; the whole quick set runs in well under a minute per issue's worth of cases.
+
+Every module of this package (other than this one) defines cases; they are discovered and imported on first use,
+so importing this package stays cheap.
+"""
+
+from __future__ import annotations
+
+import importlib
+import math
+import pkgutil
+import time
+from collections.abc import Callable, Iterable
+from dataclasses import asdict, dataclass, field
+
+
+
+@dataclass
+class CaseResult:
+    """One compared quantity of a validation case.
+
+    ``error`` is relative (``|computed - reference| / |reference|``) unless ``error_kind == "absolute"``, which is
+    used where the reference is zero (symmetry, conservation) or the quantity is an angle or an order.
+    """
+
+    case: str
+    quantity: str
+    reference: float
+    computed: float
+    tolerance: float
+    error_kind: str = "relative"
+    note: str = ""
+    error: float = field(init=False)
+    passed: bool = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.reference = float(self.reference)
+        self.computed = float(self.computed)
+        if self.error_kind == "relative":
+            scale = abs(self.reference)
+            self.error = abs(self.computed - self.reference) / scale if scale > 0 else math.inf
+        elif self.error_kind == "absolute":
+            self.error = abs(self.computed - self.reference)
+        elif self.error_kind == "upper_bound":
+            # computed must not exceed reference; error is how far above it lies (0 when below)
+            self.error = max(self.computed - self.reference, 0.0)
+        elif self.error_kind == "lower_bound":
+            self.error = max(self.reference - self.computed, 0.0)
+        else:
+            raise ValueError(f"invalid error_kind: got {self.error_kind!r}, expected relative|absolute|upper_bound|lower_bound")
+        self.passed = bool(math.isfinite(self.computed) and self.error <= self.tolerance)
+
+    def as_dict(self) -> dict[str, object]:
+        return asdict(self)
+
+
+CaseFn = Callable[[bool], list[CaseResult]]
+
+
+@dataclass(frozen=True)
+class Case:
+    name: str
+    fn: CaseFn
+    description: str
+
+
+_REGISTRY: dict[str, Case] = {}
+
+
+def case(name: str, description: str = "") -> Callable[[CaseFn], CaseFn]:
+    """Register a validation case under ``name`` (which starts with what it checks: ``lift_slope_...``)."""
+
+    def deco(fn: CaseFn) -> CaseFn:
+        if name in _REGISTRY:
+            raise ValueError(f"validation case {name!r} registered twice")
+        _REGISTRY[name] = Case(name, fn, description or (fn.__doc__ or "").strip().split("\n")[0])
+        return fn
+
+    return deco
+
+
+def _load() -> None:
+    for info in pkgutil.iter_modules(__path__):
+        if not info.name.startswith("_"):
+            importlib.import_module(f"{__name__}.{info.name}")
+
+
+def all_cases() -> list[Case]:
+    _load()
+    return list(_REGISTRY.values())
+
+
+def select(patterns: Iterable[str] | None = None) -> list[Case]:
+    """Cases whose name starts with any of ``patterns`` (all when none given)."""
+    cases = all_cases()
+    pats = list(patterns or [])
+    if not pats:
+        return cases
+    chosen = [c for c in cases if any(c.name.startswith(p) for p in pats)]
+    if not chosen:
+        names = ", ".join(c.name for c in cases)
+        from fwmav.errors import invalid
+
+        raise invalid("case", pats, f"a prefix of one of: {names}")
+    return chosen
+
+
+@dataclass
+class CaseRun:
+    case: Case
+    results: list[CaseResult]
+    seconds: float
+    failure: str | None = None
+
+    @property
+    def passed(self) -> bool:
+        return self.failure is None and bool(self.results) and all(r.passed for r in self.results)
+
+
+def run(case_: Case, quick: bool) -> CaseRun:
+    """Run one case; an exception inside it is reported as a failed case, not raised."""
+    t0 = time.perf_counter()
+    try:
+        results = case_.fn(quick)
+        failure = None if results else "case returned no results"
+    except Exception as exc:  # a crashing case is a failing case, reported with its cause
+        results, failure = [], f"{type(exc).__name__}: {exc}"
+    return CaseRun(case_, results, time.perf_counter() - t0, failure)
+
+
+__all__ = ["CaseResult", "Case", "CaseRun", "case", "all_cases", "select", "run"]

@@ -1,0 +1,1 @@
+"""pytest configuration: the suite runs against the installed fwmav wheel."""

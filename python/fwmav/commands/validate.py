@@ -37,8 +37,16 @@ def run(args: argparse.Namespace) -> int:
         all_passed &= r.passed
         if r.failure:
             rows.append(
-                dict(case=c.name, quantity="(case failed to run)", reference=None, computed=None, error=None,
-                     tolerance=None, passed=False, note=r.failure)
+                dict(
+                    case=c.name,
+                    quantity="(case failed to run)",
+                    reference=None,
+                    computed=None,
+                    error=None,
+                    tolerance=None,
+                    passed=False,
+                    note=r.failure,
+                )
             )
             if not args.json:
                 print(f"{c.name:34s} FAILED TO RUN: {r.failure}")

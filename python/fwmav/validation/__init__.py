@@ -19,7 +19,6 @@ from collections.abc import Callable, Iterable
 from dataclasses import asdict, dataclass, field
 
 
-
 @dataclass
 class CaseResult:
     """One compared quantity of a validation case.
@@ -52,7 +51,9 @@ class CaseResult:
         elif self.error_kind == "lower_bound":
             self.error = max(self.reference - self.computed, 0.0)
         else:
-            raise ValueError(f"invalid error_kind: got {self.error_kind!r}, expected relative|absolute|upper_bound|lower_bound")
+            raise ValueError(
+                f"invalid error_kind: got {self.error_kind!r}, expected relative|absolute|upper_bound|lower_bound"
+            )
         self.passed = bool(math.isfinite(self.computed) and self.error <= self.tolerance)
 
     def as_dict(self) -> dict[str, object]:

@@ -1,9 +1,16 @@
 //! Python bindings of `uvlm-core`: convert arrays, map errors to exceptions, release the GIL. No physics here.
 
+mod convert;
+mod errors;
+mod kernel;
+mod mesh;
+
 use pyo3::prelude::*;
 
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add_function(wrap_pyfunction!(kernel::biot_savart_velocities, m)?)?;
+    m.add_class::<mesh::SurfaceMesh>()?;
     Ok(())
 }

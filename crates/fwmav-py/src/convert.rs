@@ -1,0 +1,71 @@
+//! Array conversions between numpy (float64, C-contiguous, converted at the Python edge) and the core's types.
+
+use numpy::ndarray::Array2;
+use numpy::{
+    IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArray3,
+    PyUntypedArrayMethods,
+};
+use pyo3::prelude::*;
+use uvlm_core::geometry::{Mat3, Vec3};
+
+use crate::errors::config_error;
+
+/// An (N, 3) array as 3-vectors; `field` names the argument in errors.
+pub fn vec3s(field: &str, a: &PyReadonlyArray2<'_, f64>) -> PyResult<Vec<Vec3>> {
+    let shape = a.shape();
+    if shape[1] != 3 {
+        return Err(config_error(
+            field,
+            format!("an array of shape {shape:?}"),
+            "shape (N, 3)",
+        ));
+    }
+    let v = a.as_array();
+    Ok((0..shape[0])
+        .map(|i| Vec3::new(v[[i, 0]], v[[i, 1]], v[[i, 2]]))
+        .collect())
+}
+
+/// A length-3 array as a 3-vector.
+pub fn vec3(field: &str, a: &PyReadonlyArray1<'_, f64>) -> PyResult<Vec3> {
+    let v = a.as_array();
+    if v.len() != 3 {
+        return Err(config_error(
+            field,
+            format!("an array of shape ({},)", v.len()),
+            "shape (3,)",
+        ));
+    }
+    Ok(Vec3::new(v[0], v[1], v[2]))
+}
+
+/// An (N, 3, 3) array as 3×3 matrices (row-major as numpy writes them).
+pub fn mat3s(field: &str, a: &PyReadonlyArray3<'_, f64>) -> PyResult<Vec<Mat3>> {
+    let shape = a.shape();
+    if shape[1] != 3 || shape[2] != 3 {
+        return Err(config_error(
+            field,
+            format!("an array of shape {shape:?}"),
+            "shape (N, 3, 3)",
+        ));
+    }
+    let v = a.as_array();
+    Ok((0..shape[0])
+        .map(|k| Mat3::from_fn(|i, j| v[[k, i, j]]))
+        .collect())
+}
+
+/// A 1-D float array as a vector.
+pub fn floats(a: &PyReadonlyArray1<'_, f64>) -> Vec<f64> {
+    a.as_array().iter().copied().collect()
+}
+
+/// 3-vectors as an (N, 3) numpy array.
+pub fn to_array2<'py>(py: Python<'py>, v: &[Vec3]) -> Bound<'py, PyArray2<f64>> {
+    Array2::from_shape_fn((v.len(), 3), |(i, j)| v[i][j]).into_pyarray(py)
+}
+
+/// Scalars as a 1-D numpy array.
+pub fn to_array1<'py>(py: Python<'py>, v: &[f64]) -> Bound<'py, PyArray1<f64>> {
+    PyArray1::from_slice(py, v)
+}

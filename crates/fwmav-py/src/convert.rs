@@ -2,8 +2,7 @@
 
 use numpy::ndarray::Array2;
 use numpy::{
-    IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArray3,
-    PyUntypedArrayMethods,
+    IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArray3, PyUntypedArrayMethods,
 };
 use pyo3::prelude::*;
 use uvlm_core::geometry::{Mat3, Vec3};
@@ -50,9 +49,7 @@ pub fn mat3s(field: &str, a: &PyReadonlyArray3<'_, f64>) -> PyResult<Vec<Mat3>> 
         ));
     }
     let v = a.as_array();
-    Ok((0..shape[0])
-        .map(|k| Mat3::from_fn(|i, j| v[[k, i, j]]))
-        .collect())
+    Ok((0..shape[0]).map(|k| Mat3::from_fn(|i, j| v[[k, i, j]])).collect())
 }
 
 /// A 1-D float array as a vector.

@@ -49,11 +49,7 @@ pub fn biot_savart_velocities<'py>(
         ));
     }
     if !(core_radius.is_finite() && core_radius >= 0.0) {
-        return Err(config_error(
-            "core_radius",
-            core_radius,
-            "a finite number >= 0 (m)",
-        ));
+        return Err(config_error("core_radius", core_radius, "a finite number >= 0 (m)"));
     }
     let mut segs = Segments::with_capacity(a.len());
     for k in 0..a.len() {
@@ -62,13 +58,7 @@ pub fn biot_savart_velocities<'py>(
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads.unwrap_or(0))
         .build()
-        .map_err(|e| {
-            config_error(
-                "threads",
-                format!("{threads:?} ({e})"),
-                "a usable thread count",
-            )
-        })?;
+        .map_err(|e| config_error("threads", format!("{threads:?} ({e})"), "a usable thread count"))?;
     let out = py.detach(|| pool.install(|| biot_savart::induced_velocities(core, &segs, &pts)));
     Ok(to_array2(py, &out))
 }

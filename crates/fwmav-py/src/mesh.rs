@@ -1,9 +1,7 @@
 //! `SurfaceMesh`: a lifting-surface mesh in its local frame (the wing frame w; docs/FRAMES.md).
 
 use numpy::ndarray::{Array2, Array3};
-use numpy::{
-    IntoPyArray, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray3, PyUntypedArrayMethods,
-};
+use numpy::{IntoPyArray, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray3, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use uvlm_core::geometry::Vec3;
 use uvlm_core::lattice::{self, Planform, Spacing};
@@ -150,8 +148,7 @@ impl SurfaceMesh {
                     .collect::<Vec<_>>()
             })
             .collect();
-        let inner =
-            lattice::SurfaceMesh::from_nodes(shape[0] - 1, shape[1] - 1, pts).map_err(to_pyerr)?;
+        let inner = lattice::SurfaceMesh::from_nodes(shape[0] - 1, shape[1] - 1, pts).map_err(to_pyerr)?;
         Ok(Self { inner })
     }
 
@@ -168,45 +165,25 @@ impl SurfaceMesh {
     /// Nodes (n_chord+1, n_span+1, 3), local frame (m).
     #[getter]
     fn nodes<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray3<f64>> {
-        grid3(
-            &self.inner.nodes_local,
-            self.inner.n_chord + 1,
-            self.inner.n_span + 1,
-        )
-        .into_pyarray(py)
+        grid3(&self.inner.nodes_local, self.inner.n_chord + 1, self.inner.n_span + 1).into_pyarray(py)
     }
 
     /// Collocation points (n_chord, n_span, 3), local frame (m).
     #[getter]
     fn collocation<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray3<f64>> {
-        grid3(
-            self.inner.collocation_local(),
-            self.inner.n_chord,
-            self.inner.n_span,
-        )
-        .into_pyarray(py)
+        grid3(self.inner.collocation_local(), self.inner.n_chord, self.inner.n_span).into_pyarray(py)
     }
 
     /// Panel centres (n_chord, n_span, 3), local frame (m).
     #[getter]
     fn centres<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray3<f64>> {
-        grid3(
-            self.inner.centres_local(),
-            self.inner.n_chord,
-            self.inner.n_span,
-        )
-        .into_pyarray(py)
+        grid3(self.inner.centres_local(), self.inner.n_chord, self.inner.n_span).into_pyarray(py)
     }
 
     /// Unit panel normals (n_chord, n_span, 3), local frame.
     #[getter]
     fn normals<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray3<f64>> {
-        grid3(
-            self.inner.normals_local(),
-            self.inner.n_chord,
-            self.inner.n_span,
-        )
-        .into_pyarray(py)
+        grid3(self.inner.normals_local(), self.inner.n_chord, self.inner.n_span).into_pyarray(py)
     }
 
     /// Panel areas (n_chord, n_span) in m².

@@ -52,6 +52,20 @@ pub fn mat3s(field: &str, a: &PyReadonlyArray3<'_, f64>) -> PyResult<Vec<Mat3>> 
     Ok((0..shape[0]).map(|k| Mat3::from_fn(|i, j| v[[k, i, j]])).collect())
 }
 
+/// A (3, 3) array as a 3×3 matrix.
+pub fn mat3(field: &str, a: &PyReadonlyArray2<'_, f64>) -> PyResult<Mat3> {
+    let shape = a.shape();
+    if shape != [3, 3] {
+        return Err(config_error(
+            field,
+            format!("an array of shape {shape:?}"),
+            "shape (3, 3)",
+        ));
+    }
+    let v = a.as_array();
+    Ok(Mat3::from_fn(|i, j| v[[i, j]]))
+}
+
 /// A 1-D float array as a vector.
 pub fn floats(a: &PyReadonlyArray1<'_, f64>) -> Vec<f64> {
     a.as_array().iter().copied().collect()

@@ -1,5 +1,6 @@
 //! Python bindings of `uvlm-core`: convert arrays, map errors to exceptions, release the GIL. No physics here.
 
+mod body;
 mod convert;
 mod errors;
 mod kernel;
@@ -12,5 +13,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_function(wrap_pyfunction!(kernel::biot_savart_velocities, m)?)?;
     m.add_class::<mesh::SurfaceMesh>()?;
+    m.add_class::<body::BodyMesh>()?;
+    m.add_class::<body::BodySolver>()?;
     Ok(())
 }

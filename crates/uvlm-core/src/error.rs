@@ -19,7 +19,11 @@ pub enum ErrorKind {
 pub enum UvlmError {
     /// An input value is invalid.
     #[error("invalid {field}: got {value}, expected {expected}")]
-    InvalidInput { field: String, value: String, expected: String },
+    InvalidInput {
+        field: String,
+        value: String,
+        expected: String,
+    },
     /// A mesh is degenerate.
     #[error("degenerate geometry in {field}: {detail}")]
     Geometry { field: String, detail: String },
@@ -30,13 +34,23 @@ pub enum UvlmError {
 
 impl UvlmError {
     pub fn input(field: impl Into<String>, value: impl fmt::Display, expected: impl Into<String>) -> Self {
-        UvlmError::InvalidInput { field: field.into(), value: value.to_string(), expected: expected.into() }
+        UvlmError::InvalidInput {
+            field: field.into(),
+            value: value.to_string(),
+            expected: expected.into(),
+        }
     }
     pub fn geometry(field: impl Into<String>, detail: impl Into<String>) -> Self {
-        UvlmError::Geometry { field: field.into(), detail: detail.into() }
+        UvlmError::Geometry {
+            field: field.into(),
+            detail: detail.into(),
+        }
     }
     pub fn solver(stage: impl Into<String>, detail: impl Into<String>) -> Self {
-        UvlmError::Solver { stage: stage.into(), detail: detail.into() }
+        UvlmError::Solver {
+            stage: stage.into(),
+            detail: detail.into(),
+        }
     }
     pub fn kind(&self) -> ErrorKind {
         match self {

@@ -4,6 +4,15 @@
 //! Frames: G is the inertial ground frame (z up). Each surface has a local frame in which its mesh is given; the
 //! caller supplies every step the pose of that local frame in G. All quantities are SI.
 
+pub mod body;
+pub mod body_mesh;
 pub mod error;
+pub mod panel_influence;
 
 pub use error::{ErrorKind, Result, UvlmError};
+pub mod biot_savart;
+pub mod geometry;
+pub mod lattice;
+pub mod loads;
+pub mod solver;
+pub mod wake;

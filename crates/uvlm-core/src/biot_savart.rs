@@ -1,0 +1,426 @@
+//! Regularised Biot–Savart law for straight vortex segments: the velocity a segment of constant circulation
+//! induces at a point, the named vortex-core models, wake-age core growth, and a batched, rayon-parallel kernel.
+//!
+//! Frames and units: all positions and velocities in G (m, m/s); circulation Γ in m²/s, positive right-handed
+//! about the segment direction A→B. Core radii in metres (physical units, never per panel).
+//!
+//! Kernel: for r1 = P − A, r2 = P − B, r0 = B − A the singular straight-segment law (Katz & Plotkin 2001, eq. 10.115)
+//! is v = Γ/(4π) (r1×r2)/|r1×r2|² · r0·(r1/|r1| − r2/|r2|). With h the distance of P from the segment's line,
+//! |r1×r2|² = h²|r0|², so replacing 1/h² by the swirl profile of a core model only changes the denominator:
+//! * [`VortexCore::Vatistas2`]: v_θ = Γ r / (2π sqrt(r_c⁴ + r⁴)), Vatistas, Kozel & Mih 1991, "A simpler model for
+//!   concentrated vortices", Exp. Fluids 11:73–76 (n = 2). Bhagwat & Leishman 2002, "Generalized viscous vortex model
+//!   for application to free-vortex wake and aeroacoustic calculations", J. AHS 47(4) (and Proc. AHS Forum 58),
+//!   show n = 2 is within a few percent of the Lamb–Oseen profile and fits measured tip vortices: the default.
+//!   Denominator sqrt(|r1×r2|⁴ + r_c⁴|r0|⁴). Its error against a singular line at distance h is (r_c/h)⁴/2.
+//! * [`VortexCore::Scully`]: Vatistas n = 1 (Scully 1975 / Kaufmann), v_θ = Γ r/(2π(r_c² + r²)); the algebraic
+//!   regularisation of `shared/bench/biot_savart_limit.c` with ε² = r_c². Denominator |r1×r2|² + r_c²|r0|².
+//! * [`VortexCore::Rankine`]: solid-body rotation inside r_c, potential outside. Denominator max(|r1×r2|², r_c²|r0|²).
+//!
+//! Core growth with wake age τ (Squire 1965; Lamb–Oseen diffusion, Bhagwat & Leishman 2002 eq. 13):
+//! r_c(τ) = sqrt(r_c0² + 4 α_L δ ν τ), α_L = 1.25643 (the Lamb–Oseen constant: the radius of peak swirl velocity is
+//! sqrt(4 α_L ν t)), δ the eddy-viscosity coefficient (1 for laminar diffusion).
+//!
+//! Determinism: each target point's sum runs over the segments in storage order with [`LANES`] fixed lane
+//! accumulators combined in a fixed order, and each point is computed by one thread, so results do not depend on the
+//! number of threads.
+
+use crate::geometry::Vec3;
+use rayon::prelude::*;
+
+/// 1/(4π).
+const INV_4PI: f64 = 0.25 / std::f64::consts::PI;
+/// Lamb–Oseen constant α_L (Bhagwat & Leishman 2002, J. AHS 47(4); Lamb 1932 §334a): the core radius (radius of peak
+/// swirl velocity) of a diffusing line vortex is sqrt(4 α_L ν t).
+pub const LAMB_OSEEN_ALPHA: f64 = 1.25643;
+/// Number of independent accumulators per target point in the batched kernel (a multiple of the SIMD width for f64
+/// on SSE2/AVX; fixed so that the summation order never changes).
+pub const LANES: usize = 4;
+/// Floor of the kernel's denominator so that a point on a segment of zero core radius gives 0, not NaN (the
+/// numerator vanishes there too).
+const DENOM_FLOOR: f64 = 1e-300;
+/// Added to |r|² before the square root so that a point on a segment end gives 0, not NaN.
+const LEN_FLOOR: f64 = 1e-300;
+
+/// The regularisation ("vortex core") of the Biot–Savart kernel. See the module documentation for the sources.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum VortexCore {
+    /// Vatistas n = 2 profile (≈ Lamb–Oseen); the default.
+    #[default]
+    Vatistas2,
+    /// Vatistas n = 1 (Scully) profile; the algebraic ε-regularisation.
+    Scully,
+    /// Rankine core: solid-body rotation inside r_c.
+    Rankine,
+}
+
+/// Growth of the core radius with the age of a wake vortex.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum CoreGrowth {
+    /// The core radius stays at its initial value.
+    Constant,
+    /// Squire/Lamb–Oseen diffusion r_c² = r_c0² + 4 α_L δ ν τ with eddy-viscosity coefficient δ ≥ 1 (1 = laminar).
+    LambOseen { eddy_viscosity_coefficient: f64 },
+}
+
+impl Default for CoreGrowth {
+    fn default() -> Self {
+        CoreGrowth::LambOseen {
+            eddy_viscosity_coefficient: 1.0,
+        }
+    }
+}
+
+impl CoreGrowth {
+    /// Squared core radius (m²) of a vortex of age `age_s` (s) that started with radius `r_c0` (m) in a fluid of
+    /// kinematic viscosity `nu` (m²/s).
+    #[inline]
+    pub fn core_radius_sq(&self, r_c0: f64, nu: f64, age_s: f64) -> f64 {
+        match *self {
+            CoreGrowth::Constant => r_c0 * r_c0,
+            CoreGrowth::LambOseen {
+                eddy_viscosity_coefficient: delta,
+            } => r_c0 * r_c0 + 4.0 * LAMB_OSEEN_ALPHA * delta * nu * age_s.max(0.0),
+        }
+    }
+}
+
+#[inline(always)]
+fn denominator(core: VortexCore, c2: f64, l2: f64, rc2: f64) -> f64 {
+    let d = match core {
+        VortexCore::Vatistas2 => (c2 * c2 + rc2 * rc2 * l2 * l2).sqrt(),
+        VortexCore::Scully => c2 + rc2 * l2,
+        VortexCore::Rankine => c2.max(rc2 * l2),
+    };
+    d.max(DENOM_FLOOR)
+}
+
+/// Velocity (m/s) induced at `p` by the straight segment `a → b` of circulation `gamma` (m²/s) with core radius
+/// `core_radius` (m). Finite everywhere, including on the segment and at its ends (where it is 0).
+#[inline]
+pub fn segment_velocity(p: &Vec3, a: &Vec3, b: &Vec3, gamma: f64, core: VortexCore, core_radius: f64) -> Vec3 {
+    let r1 = p - a;
+    let r2 = p - b;
+    let r0 = b - a;
+    let c = r1.cross(&r2);
+    let c2 = c.norm_squared();
+    let l2 = r0.norm_squared();
+    let n1 = (r1.norm_squared() + LEN_FLOOR).sqrt();
+    let n2 = (r2.norm_squared() + LEN_FLOOR).sqrt();
+    let d = r0.dot(&(r1 / n1 - r2 / n2));
+    let k = gamma * INV_4PI * d / denominator(core, c2, l2, core_radius * core_radius);
+    c * k
+}
+
+/// Velocity induced at `p` by the closed polygon `corners[0] → corners[1] → … → corners[0]` of circulation `gamma`
+/// (a vortex ring for four corners; positive right-handed about (c2 − c0) × (c3 − c1)).
+pub fn ring_velocity(p: &Vec3, corners: &[Vec3; 4], gamma: f64, core: VortexCore, core_radius: f64) -> Vec3 {
+    let mut v = Vec3::zeros();
+    for k in 0..4 {
+        v += segment_velocity(p, &corners[k], &corners[(k + 1) % 4], gamma, core, core_radius);
+    }
+    v
+}
+
+/// Straight vortex segments in structure-of-arrays layout: ends A and B, circulation and squared core radius.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Segments {
+    pub ax: Vec<f64>,
+    pub ay: Vec<f64>,
+    pub az: Vec<f64>,
+    pub bx: Vec<f64>,
+    pub by: Vec<f64>,
+    pub bz: Vec<f64>,
+    /// Circulation (m²/s), right-handed about A→B.
+    pub gamma: Vec<f64>,
+    /// Squared core radius (m²).
+    pub rc2: Vec<f64>,
+}
+
+impl Segments {
+    pub fn with_capacity(n: usize) -> Self {
+        Self {
+            ax: Vec::with_capacity(n),
+            ay: Vec::with_capacity(n),
+            az: Vec::with_capacity(n),
+            bx: Vec::with_capacity(n),
+            by: Vec::with_capacity(n),
+            bz: Vec::with_capacity(n),
+            gamma: Vec::with_capacity(n),
+            rc2: Vec::with_capacity(n),
+        }
+    }
+    pub fn len(&self) -> usize {
+        self.gamma.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.gamma.is_empty()
+    }
+    /// Append a segment `a → b` of circulation `gamma` and squared core radius `rc2` (m²).
+    pub fn push(&mut self, a: &Vec3, b: &Vec3, gamma: f64, rc2: f64) {
+        self.ax.push(a.x);
+        self.ay.push(a.y);
+        self.az.push(a.z);
+        self.bx.push(b.x);
+        self.by.push(b.y);
+        self.bz.push(b.z);
+        self.gamma.push(gamma);
+        self.rc2.push(rc2);
+    }
+    /// Append all segments of `other`.
+    pub fn extend_from(&mut self, other: &Segments) {
+        self.ax.extend_from_slice(&other.ax);
+        self.ay.extend_from_slice(&other.ay);
+        self.az.extend_from_slice(&other.az);
+        self.bx.extend_from_slice(&other.bx);
+        self.by.extend_from_slice(&other.by);
+        self.bz.extend_from_slice(&other.bz);
+        self.gamma.extend_from_slice(&other.gamma);
+        self.rc2.extend_from_slice(&other.rc2);
+    }
+}
+
+/// Kernel term of segment `j` at point (x, y, z): returns the velocity components per unit of Γ/(4π)·Γ already
+/// applied (i.e. the full velocity). Written on scalars so that the lane loop vectorises.
+#[inline(always)]
+fn kernel_scalar(core: VortexCore, s: &Segments, j: usize, x: f64, y: f64, z: f64) -> (f64, f64, f64) {
+    let (ax, ay, az) = (s.ax[j], s.ay[j], s.az[j]);
+    let (bx, by, bz) = (s.bx[j], s.by[j], s.bz[j]);
+    let (r1x, r1y, r1z) = (x - ax, y - ay, z - az);
+    let (r2x, r2y, r2z) = (x - bx, y - by, z - bz);
+    let cx = r1y * r2z - r1z * r2y;
+    let cy = r1z * r2x - r1x * r2z;
+    let cz = r1x * r2y - r1y * r2x;
+    let c2 = cx * cx + cy * cy + cz * cz;
+    let (r0x, r0y, r0z) = (bx - ax, by - ay, bz - az);
+    let l2 = r0x * r0x + r0y * r0y + r0z * r0z;
+    let n1 = (r1x * r1x + r1y * r1y + r1z * r1z + LEN_FLOOR).sqrt();
+    let n2 = (r2x * r2x + r2y * r2y + r2z * r2z + LEN_FLOOR).sqrt();
+    let d = r0x * (r1x / n1 - r2x / n2) + r0y * (r1y / n1 - r2y / n2) + r0z * (r1z / n1 - r2z / n2);
+    let k = s.gamma[j] * INV_4PI * d / denominator(core, c2, l2, s.rc2[j]);
+    (k * cx, k * cy, k * cz)
+}
+
+#[inline(always)]
+fn point_sum_core(core: VortexCore, s: &Segments, p: &Vec3) -> Vec3 {
+    let n = s.len();
+    let (x, y, z) = (p.x, p.y, p.z);
+    let mut sx = [0.0f64; LANES];
+    let mut sy = [0.0f64; LANES];
+    let mut sz = [0.0f64; LANES];
+    let full = n / LANES * LANES;
+    let mut j = 0;
+    while j < full {
+        for l in 0..LANES {
+            let (vx, vy, vz) = kernel_scalar(core, s, j + l, x, y, z);
+            sx[l] += vx;
+            sy[l] += vy;
+            sz[l] += vz;
+        }
+        j += LANES;
+    }
+    for (l, jj) in (full..n).enumerate() {
+        let (vx, vy, vz) = kernel_scalar(core, s, jj, x, y, z);
+        sx[l] += vx;
+        sy[l] += vy;
+        sz[l] += vz;
+    }
+    Vec3::new(
+        (sx[0] + sx[1]) + (sx[2] + sx[3]),
+        (sy[0] + sy[1]) + (sy[2] + sy[3]),
+        (sz[0] + sz[1]) + (sz[2] + sz[3]),
+    )
+}
+
+/// Total velocity induced at one point by all segments, summed in a fixed order.
+pub fn point_velocity(core: VortexCore, segments: &Segments, p: &Vec3) -> Vec3 {
+    // Monomorphise the inner loop per core model so that the match is outside it.
+    match core {
+        VortexCore::Vatistas2 => point_sum_core(VortexCore::Vatistas2, segments, p),
+        VortexCore::Scully => point_sum_core(VortexCore::Scully, segments, p),
+        VortexCore::Rankine => point_sum_core(VortexCore::Rankine, segments, p),
+    }
+}
+
+/// Velocities induced at every point by all segments (rayon-parallel over points; bit-identical for any thread
+/// count). Adds into `out` (which must have the length of `points`).
+pub fn add_induced_velocities(core: VortexCore, segments: &Segments, points: &[Vec3], out: &mut [Vec3]) {
+    debug_assert_eq!(points.len(), out.len());
+    if segments.is_empty() {
+        return;
+    }
+    out.par_iter_mut()
+        .zip(points.par_iter())
+        .with_min_len(16)
+        .for_each(|(o, p)| {
+            *o += point_velocity(core, segments, p);
+        });
+}
+
+/// Velocities induced at every point by all segments (see [`add_induced_velocities`]).
+pub fn induced_velocities(core: VortexCore, segments: &Segments, points: &[Vec3]) -> Vec<Vec3> {
+    let mut out = vec![Vec3::zeros(); points.len()];
+    add_induced_velocities(core, segments, points, &mut out);
+    out
+}
+
+/// Velocity of every segment individually at one point, written to `ux, uy, uz` (each of `segments.len()`), the
+/// circulation taken as stored. Used for influence-matrix assembly.
+pub fn per_segment_velocities(
+    core: VortexCore,
+    s: &Segments,
+    p: &Vec3,
+    ux: &mut [f64],
+    uy: &mut [f64],
+    uz: &mut [f64],
+) {
+    let (x, y, z) = (p.x, p.y, p.z);
+    let run = |core: VortexCore, ux: &mut [f64], uy: &mut [f64], uz: &mut [f64]| {
+        for j in 0..s.len() {
+            let (vx, vy, vz) = kernel_scalar(core, s, j, x, y, z);
+            ux[j] = vx;
+            uy[j] = vy;
+            uz[j] = vz;
+        }
+    };
+    match core {
+        VortexCore::Vatistas2 => run(VortexCore::Vatistas2, ux, uy, uz),
+        VortexCore::Scully => run(VortexCore::Scully, ux, uy, uz),
+        VortexCore::Rankine => run(VortexCore::Rankine, ux, uy, uz),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::PI;
+
+    #[test]
+    fn long_segment_matches_infinite_line() {
+        let a = Vec3::new(0.0, -1e5, 0.0);
+        let b = Vec3::new(0.0, 1e5, 0.0);
+        let d = 0.7;
+        let p = Vec3::new(d, 0.0, 0.0);
+        for core in [VortexCore::Vatistas2, VortexCore::Scully, VortexCore::Rankine] {
+            let v = segment_velocity(&p, &a, &b, 2.0, core, 1e-6);
+            let exact = 2.0 / (2.0 * PI * d);
+            // Right-handed about +y at +x: velocity along −z.
+            assert!((v.z + exact).abs() < 1e-8 * exact, "{core:?}: {v:?}");
+            assert!(v.x.abs() < 1e-15 && v.y.abs() < 1e-15);
+        }
+    }
+
+    #[test]
+    fn vatistas_profile_and_singularity_removed() {
+        let a = Vec3::new(0.0, -1e4, 0.0);
+        let b = Vec3::new(0.0, 1e4, 0.0);
+        let rc = 0.1;
+        for &r in &[0.0, 0.05, 0.1, 0.3] {
+            let v = segment_velocity(&Vec3::new(r, 0.0, 0.0), &a, &b, 1.0, VortexCore::Vatistas2, rc);
+            let exact = r / (2.0 * PI * (rc.powi(4) + r.powi(4)).sqrt());
+            assert!((v.z.abs() - exact).abs() < 1e-9, "r={r}: {} vs {exact}", v.z);
+            assert!(v.norm().is_finite());
+        }
+        // On the segment, at its ends and on its extension: finite (zero) for every core, even a zero core.
+        for core in [VortexCore::Vatistas2, VortexCore::Scully, VortexCore::Rankine] {
+            for p in [Vec3::zeros(), a, b, Vec3::new(0.0, 2e4, 0.0)] {
+                for rc in [0.0, 0.1] {
+                    let v = segment_velocity(&p, &a, &b, 1.0, core, rc);
+                    assert!(v.norm() == 0.0, "{core:?} {p:?}: {v:?}");
+                }
+            }
+        }
+        // A zero-length segment induces nothing.
+        let v = segment_velocity(&Vec3::new(1.0, 0.0, 0.0), &a, &a, 1.0, VortexCore::Vatistas2, 0.0);
+        assert_eq!(v.norm(), 0.0);
+    }
+
+    #[test]
+    fn symmetry_of_a_segment() {
+        let a = Vec3::new(-0.3, -0.5, 0.1);
+        let b = Vec3::new(0.2, 0.6, -0.1);
+        let p = Vec3::new(0.4, 0.1, 0.9);
+        let v1 = segment_velocity(&p, &a, &b, 1.3, VortexCore::Vatistas2, 0.01);
+        let v2 = segment_velocity(&p, &b, &a, 1.3, VortexCore::Vatistas2, 0.01);
+        assert!((v1 + v2).norm() < 1e-15);
+        // Perpendicular to both r0 and r1.
+        assert!(v1.dot(&(b - a)).abs() < 1e-14 && v1.dot(&(p - a)).abs() < 1e-14);
+        // Point reflection through the segment midpoint gives the opposite velocity... mirrored about the midplane.
+        let m = 0.5 * (a + b);
+        let v3 = segment_velocity(&(2.0 * m - p), &a, &b, 1.3, VortexCore::Vatistas2, 0.01);
+        assert!((v1 + v3).norm() < 1e-14 * v1.norm().max(1.0));
+    }
+
+    #[test]
+    fn small_ring_far_field_is_a_dipole() {
+        let e = 1e-3;
+        let corners = [
+            Vec3::new(-e, -e, 0.0),
+            Vec3::new(e, -e, 0.0),
+            Vec3::new(e, e, 0.0),
+            Vec3::new(-e, e, 0.0),
+        ];
+        let gamma = 1.0;
+        let m = Vec3::new(0.0, 0.0, gamma * 4.0 * e * e); // dipole moment, right-handed about +z
+        for p in [
+            Vec3::new(0.3, 0.2, 0.5),
+            Vec3::new(0.0, 0.0, 1.0),
+            Vec3::new(1.0, 0.0, 0.0),
+        ] {
+            let r = p.norm();
+            let rhat = p / r;
+            let dip = (3.0 * rhat * m.dot(&rhat) - m) / (4.0 * PI * r.powi(3));
+            let v = ring_velocity(&p, &corners, gamma, VortexCore::Vatistas2, 1e-6);
+            assert!((v - dip).norm() < 1e-5 * dip.norm(), "{v:?} vs {dip:?}");
+        }
+    }
+
+    #[test]
+    fn core_growth_follows_squire() {
+        let g = CoreGrowth::LambOseen {
+            eddy_viscosity_coefficient: 2.0,
+        };
+        let r2 = g.core_radius_sq(0.01, 1.5e-5, 3.0);
+        assert!((r2 - (1e-4 + 4.0 * 1.25643 * 2.0 * 1.5e-5 * 3.0)).abs() < 1e-18);
+        assert_eq!(CoreGrowth::Constant.core_radius_sq(0.01, 1.5e-5, 3.0), 1e-4);
+    }
+
+    fn random_segments(n: usize) -> (Segments, Vec<Vec3>) {
+        let mut state = 12345u64;
+        let mut rnd = move || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut s = Segments::default();
+        for _ in 0..n {
+            let a = Vec3::new(rnd(), rnd(), rnd());
+            let b = a + Vec3::new(0.01, 0.02, -0.01);
+            s.push(&a, &b, rnd() - 0.5, 1e-6);
+        }
+        let pts = (0..203).map(|_| Vec3::new(rnd(), rnd(), rnd())).collect();
+        (s, pts)
+    }
+
+    #[test]
+    fn batched_matches_single_and_is_thread_count_independent() {
+        let (s, pts) = random_segments(1003);
+        let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+        let two = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+        for core in [VortexCore::Vatistas2, VortexCore::Scully, VortexCore::Rankine] {
+            let v1 = one.install(|| induced_velocities(core, &s, &pts));
+            let v2 = two.install(|| induced_velocities(core, &s, &pts));
+            assert!(v1.iter().zip(&v2).all(|(a, b)| a.x.to_bits() == b.x.to_bits()
+                && a.y.to_bits() == b.y.to_bits()
+                && a.z.to_bits() == b.z.to_bits()));
+            let p = pts[7];
+            let mut direct = Vec3::zeros();
+            for j in 0..s.len() {
+                let a = Vec3::new(s.ax[j], s.ay[j], s.az[j]);
+                let b = Vec3::new(s.bx[j], s.by[j], s.bz[j]);
+                direct += segment_velocity(&p, &a, &b, s.gamma[j], core, s.rc2[j].sqrt());
+            }
+            assert!((direct - v1[7]).norm() < 1e-10 * direct.norm().max(1e-3));
+        }
+    }
+}

@@ -1,0 +1,843 @@
+//! The unsteady vortex-lattice solver for several rigid lifting surfaces with free or prescribed wakes: placement
+//! of the surfaces, influence-matrix assembly (rayon) and solve (faer partial-pivot LU), loads, shedding and
+//! convection. One call of [`UvlmSolver::step`] advances from t_n to t_{n+1}.
+//!
+//! Frames and units: inputs and outputs in G, SI (m, s, kg/m³, N, Pa). Surface meshes in their local frames.
+//!
+//! Per step: (1) place the surfaces at the poses of t_n; (2) keep wake nodes that crossed a surface during the last
+//! step on their side (`wake`); (3) create the newest wake line and attach it to the trailing edge; (4) assemble
+//! A_ik = n_i · u_k(c_i) for unit ring k (the trailing-edge rings include the attached wake ring: implicit Kutta
+//! condition), RHS b_i = −n_i · (V∞ + u_wake(c_i) − v_kin(c_i)); (5) LU-solve; (6) loads (`loads`); (7) shed the
+//! trailing-edge circulation and convect the wake to t_{n+1}.
+//!
+//! Two core radii: segments of a surface's own lattice seen from points on a surface (collocation points, load
+//! points) use `bound_core_radius_m` (only a guard: these points never lie on bound segments of a valid mesh, and a
+//! physical core there would change the steady solution on fine meshes); every wake segment, and every segment seen
+//! from a wake node, uses the physical core `core_radius_m` (grown with wake age by `core_growth`).
+
+use crate::biot_savart::{self, CoreGrowth, Segments, VortexCore};
+use crate::error::{check_finite, check_positive, Result, UvlmError};
+use crate::geometry::{check_finite_vec, RigidMotion, Vec3};
+use crate::lattice::SurfaceMesh;
+use crate::loads::{edge_singularity, LevModel, StepLoads, SurfaceLoads};
+use crate::wake::{self, SurfaceWake, WakeModel};
+use faer::linalg::solvers::Solve;
+use rayon::prelude::*;
+
+/// Solver settings. Every field has a default (see [`SolverOptions::default`]) and is checked by `validate`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SolverOptions {
+    /// Air density (kg/m³). Default 1.225 (ISA sea level).
+    pub rho: f64,
+    /// Velocity of the undisturbed air in G (m/s). Default zero (still air, hover).
+    pub freestream_g: Vec3,
+    /// Wake model. Default [`WakeModel::Free`].
+    pub wake: WakeModel,
+    /// Vortex-core model of the Biot–Savart kernel. Default [`VortexCore::Vatistas2`].
+    pub core: VortexCore,
+    /// Initial (age 0) core radius of wake vortices (m), ≥ 0. Default 1e-3 m ≈ 5 % of the hawkmoth's mean chord
+    /// (18.4 mm); callers should set it from their chord (the Python side passes a fraction of the mean chord).
+    pub core_radius_m: f64,
+    /// Growth of the wake core radius with age. Default Lamb–Oseen/Squire with δ = 1 (laminar diffusion).
+    pub core_growth: CoreGrowth,
+    /// Kinematic viscosity for core growth (m²/s). Default 1.46e-5 (ISA sea level, 15 °C).
+    pub kinematic_viscosity: f64,
+    /// Guard core radius (m) of bound segments seen from surface points, ≥ 0. Default 1e-7 m.
+    pub bound_core_radius_m: f64,
+    /// Maximum number of free wake rows per surface (the attached row not counted); the oldest rows are dropped.
+    /// `None`: unbounded. Default `Some(240)` (three wingbeats at 80 steps per wingbeat).
+    pub wake_max_rows: Option<usize>,
+    /// Leading-edge vortex model. Default [`LevModel::Off`] (plain potential-flow UVLM).
+    pub lev: LevModel,
+}
+
+impl Default for SolverOptions {
+    fn default() -> Self {
+        Self {
+            rho: 1.225,
+            freestream_g: Vec3::zeros(),
+            wake: WakeModel::Free,
+            core: VortexCore::Vatistas2,
+            core_radius_m: 1e-3,
+            core_growth: CoreGrowth::default(),
+            kinematic_viscosity: 1.46e-5,
+            bound_core_radius_m: 1e-7,
+            wake_max_rows: Some(240),
+            lev: LevModel::Off,
+        }
+    }
+}
+
+impl SolverOptions {
+    /// Check every field; errors name the field.
+    pub fn validate(&self) -> Result<()> {
+        check_positive("options.rho", self.rho)?;
+        check_finite_vec("options.freestream_g", &self.freestream_g)?;
+        for (name, v) in [
+            ("options.core_radius_m", self.core_radius_m),
+            ("options.bound_core_radius_m", self.bound_core_radius_m),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(UvlmError::input(name, v, "a finite length ≥ 0 (m)"));
+            }
+        }
+        check_positive("options.kinematic_viscosity", self.kinematic_viscosity)?;
+        if let CoreGrowth::LambOseen {
+            eddy_viscosity_coefficient: d,
+        } = self.core_growth
+        {
+            if !(d.is_finite() && d >= 1.0) {
+                return Err(UvlmError::input(
+                    "options.core_growth.eddy_viscosity_coefficient",
+                    d,
+                    "a finite number ≥ 1",
+                ));
+            }
+        }
+        if self.wake_max_rows == Some(0) {
+            return Err(UvlmError::input("options.wake_max_rows", 0, "None or at least 1 row"));
+        }
+        Ok(())
+    }
+}
+
+/// A surface placed at the current time, in G.
+#[derive(Debug, Clone, Default)]
+struct Placed {
+    nodes: Vec<Vec3>,
+    rings: Vec<Vec3>,
+    colloc: Vec<Vec3>,
+    centres: Vec<Vec3>,
+    normals: Vec<Vec3>,
+    chord_vec: Vec<Vec3>,
+    span_vec: Vec<Vec3>,
+}
+
+/// Unsteady vortex-lattice solver (see the module documentation).
+#[derive(Debug, Clone)]
+pub struct UvlmSolver {
+    surfaces: Vec<SurfaceMesh>,
+    bboxes: Vec<(Vec3, Vec3)>,
+    options: SolverOptions,
+    offsets: Vec<usize>,
+    wakes: Vec<SurfaceWake>,
+    placed: Vec<Placed>,
+    poses: Vec<RigidMotion>,
+    prev_poses: Option<Vec<RigidMotion>>,
+    gamma: Vec<f64>,
+    /// (circulations, time) of the two previous steps, newest first.
+    history: Vec<(Vec<f64>, f64)>,
+    delta_p: Vec<f64>,
+    time: f64,
+    steps: usize,
+    last_dt: Option<f64>,
+    record_wake: bool,
+    wake_snapshot: Vec<(Vec<Vec3>, Vec<Vec<f64>>)>,
+}
+
+impl UvlmSolver {
+    /// A solver for the given surfaces (at least one) and options.
+    pub fn new(surfaces: Vec<SurfaceMesh>, options: SolverOptions) -> Result<Self> {
+        options.validate()?;
+        if surfaces.is_empty() {
+            return Err(UvlmError::input("surfaces", "an empty list", "at least one surface"));
+        }
+        let mut offsets = vec![0];
+        for s in &surfaces {
+            offsets.push(offsets.last().copied().unwrap_or(0) + s.n_panels());
+        }
+        let n = surfaces.len();
+        let bboxes = surfaces.iter().map(wake::mesh_bbox).collect();
+        let total = offsets[n];
+        Ok(Self {
+            surfaces,
+            bboxes,
+            options,
+            offsets,
+            wakes: vec![SurfaceWake::default(); n],
+            placed: vec![Placed::default(); n],
+            poses: vec![RigidMotion::identity(); n],
+            prev_poses: None,
+            gamma: vec![0.0; total],
+            history: Vec::new(),
+            delta_p: vec![0.0; total],
+            time: 0.0,
+            steps: 0,
+            last_dt: None,
+            record_wake: true,
+            wake_snapshot: Vec::new(),
+        })
+    }
+
+    /// Forget the wake and the history; the next step is step 0 at time 0.
+    pub fn reset(&mut self) {
+        let n = self.surfaces.len();
+        self.wakes = vec![SurfaceWake::default(); n];
+        self.prev_poses = None;
+        self.gamma.iter_mut().for_each(|g| *g = 0.0);
+        self.delta_p.iter_mut().for_each(|g| *g = 0.0);
+        self.history.clear();
+        self.time = 0.0;
+        self.steps = 0;
+        self.last_dt = None;
+        self.wake_snapshot.clear();
+    }
+
+    /// Whether each step keeps a copy of the wake for [`Self::wake_nodes_g`] / [`Self::wake_circulations`]
+    /// (default true; turning it off saves a copy of the wake per step).
+    pub fn set_record_wake(&mut self, on: bool) {
+        self.record_wake = on;
+        if !on {
+            self.wake_snapshot.clear();
+        }
+    }
+
+    /// The options in force.
+    pub fn options(&self) -> &SolverOptions {
+        &self.options
+    }
+    /// Number of surfaces.
+    pub fn n_surfaces(&self) -> usize {
+        self.surfaces.len()
+    }
+    /// Surface `k`'s mesh (local frame).
+    pub fn surface(&self, k: usize) -> Option<&SurfaceMesh> {
+        self.surfaces.get(k)
+    }
+    /// Time of the next step (s): the sum of the time steps taken so far.
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+    /// Number of steps taken since construction or `reset`.
+    pub fn step_count(&self) -> usize {
+        self.steps
+    }
+
+    fn check_surface(&self, k: usize) -> Result<()> {
+        if k < self.surfaces.len() {
+            Ok(())
+        } else {
+            Err(UvlmError::input(
+                "surface index",
+                k,
+                format!("< {}", self.surfaces.len()),
+            ))
+        }
+    }
+
+    /// Surface `k`'s mesh nodes in G at the last step's pose, in the mesh's node order.
+    pub fn surface_nodes_g(&self, k: usize) -> Result<&[Vec3]> {
+        self.check_surface(k)?;
+        Ok(&self.placed[k].nodes)
+    }
+    /// Ring circulations of surface `k` at the last step (m²/s, panel order i·n_span + j, positive right-handed
+    /// about the panel normal).
+    pub fn circulations(&self, k: usize) -> Result<&[f64]> {
+        self.check_surface(k)?;
+        Ok(&self.gamma[self.offsets[k]..self.offsets[k + 1]])
+    }
+    /// Pressure jump Δp = p(−n) − p(+n) of each panel of surface `k` at the last step (Pa; the panel force is
+    /// Δp·area·normal; the leading-edge suction is not included).
+    pub fn panel_pressure_jump(&self, k: usize) -> Result<&[f64]> {
+        self.check_surface(k)?;
+        Ok(&self.delta_p[self.offsets[k]..self.offsets[k + 1]])
+    }
+    /// Panel centres of surface `k` in G at the last step.
+    pub fn panel_centres_g(&self, k: usize) -> Result<&[Vec3]> {
+        self.check_surface(k)?;
+        Ok(&self.placed[k].centres)
+    }
+    /// Unit panel normals of surface `k` in G at the last step.
+    pub fn panel_normals_g(&self, k: usize) -> Result<&[Vec3]> {
+        self.check_surface(k)?;
+        Ok(&self.placed[k].normals)
+    }
+    /// Panel areas of surface `k` (m²).
+    pub fn panel_areas(&self, k: usize) -> Result<&[f64]> {
+        self.check_surface(k)?;
+        Ok(self.surfaces[k].areas())
+    }
+    /// Number of wake rows of surface `k` as seen by the last solve, including the attached row.
+    pub fn n_wake_rows(&self, k: usize) -> Result<usize> {
+        self.check_surface(k)?;
+        Ok(self.wake_view(k).1.len())
+    }
+    /// Wake nodes of surface `k` in G, (rows + 1) × (n_span + 1), row 0 the attachment line on the surface, rows in
+    /// order of age; together with [`Self::wake_circulations`] this is the wake the last solve saw (the material
+    /// lines have since been convected to the next time).
+    pub fn wake_nodes_g(&self, k: usize) -> Result<Vec<Vec3>> {
+        self.check_surface(k)?;
+        Ok(self.wake_view(k).0)
+    }
+    /// Wake ring circulations of surface `k` (m²/s), rows × n_span, newest first (row 0 is the attached ring).
+    pub fn wake_circulations(&self, k: usize) -> Result<Vec<f64>> {
+        self.check_surface(k)?;
+        Ok(self.wake_view(k).1.concat())
+    }
+
+    /// The wake as seen by the last solve (lines and ring circulations).
+    fn wake_view(&self, k: usize) -> (Vec<Vec3>, Vec<Vec<f64>>) {
+        self.wake_snapshot.get(k).cloned().unwrap_or_default()
+    }
+
+    /// Record the wake the solve saw: attachment line, material lines, attached + free circulations.
+    fn snapshot_wake(&mut self) {
+        let mut snap = Vec::with_capacity(self.surfaces.len());
+        for (k, s) in self.surfaces.iter().enumerate() {
+            let w = &self.wakes[k];
+            let ns1 = s.n_span + 1;
+            if !w.attached() {
+                snap.push((Vec::new(), Vec::new()));
+                continue;
+            }
+            let mut nodes = self.placed[k].rings[s.n_chord * ns1..].to_vec();
+            let nr = w.gamma.len().min(w.lines.len() - 1);
+            for l in w.lines.iter().take(nr + 1) {
+                nodes.extend_from_slice(&l.nodes);
+            }
+            let off = self.offsets[k];
+            let mut gam = vec![self.gamma[off + (s.n_chord - 1) * s.n_span..off + s.n_panels()].to_vec()];
+            gam.extend(w.gamma.iter().take(nr).cloned());
+            snap.push((nodes, gam));
+        }
+        self.wake_snapshot = snap;
+    }
+
+    /// Advance one step. `motions[k]` is the pose and velocity of surface k's local frame at the current time t_n;
+    /// `dt` (s, > 0) is the step to t_{n+1}; `moment_points_g[k]` is the point (G) about which surface k's moments
+    /// are taken. Returns the loads at t_n; afterwards the wake is at t_{n+1}.
+    pub fn step(&mut self, motions: &[RigidMotion], dt: f64, moment_points_g: &[Vec3]) -> Result<StepLoads> {
+        let ns = self.surfaces.len();
+        if motions.len() != ns {
+            return Err(UvlmError::input(
+                "motions",
+                format!("{} motions", motions.len()),
+                format!("one per surface ({ns})"),
+            ));
+        }
+        if moment_points_g.len() != ns {
+            return Err(UvlmError::input(
+                "moment_points_g",
+                format!("{} points", moment_points_g.len()),
+                format!("one per surface ({ns})"),
+            ));
+        }
+        check_positive("dt", dt)?;
+        for (k, m) in motions.iter().enumerate() {
+            m.validate(&format!("motions[{k}]"))?;
+            check_finite_vec(&format!("moment_points_g[{k}]"), &moment_points_g[k])?;
+        }
+        let step = self.steps;
+        let t_now = self.time;
+        let stage = |what: &str| format!("step {step} (t = {t_now:.6e} s): {what}");
+
+        // (1) place
+        for k in 0..ns {
+            self.placed[k] = place(&self.surfaces[k], &motions[k]);
+        }
+        self.poses = motions.to_vec();
+        // (2) crossings
+        if let Some(prev) = &self.prev_poses {
+            for w in 0..ns {
+                for line in self.wakes[w].lines.iter_mut() {
+                    let Some(old) = &line.nodes_prev else { continue };
+                    for (x, xo) in line.nodes.iter_mut().zip(old) {
+                        for s in 0..ns {
+                            if let Some(fixed) =
+                                wake::uncross(&self.surfaces[s], &self.bboxes[s], &prev[s], &motions[s], xo, x)
+                            {
+                                *x = fixed;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        // (3) newest wake line
+        let dt_prev = self.last_dt.unwrap_or(dt);
+        for k in 0..ns {
+            let s = &self.surfaces[k];
+            let a: Vec<Vec3> = self.placed[k].rings[s.n_chord * (s.n_span + 1)..].to_vec();
+            self.wakes[k].begin_step(&a, dt_prev);
+        }
+        // (4) influence matrix and RHS
+        let n = self.offsets[ns];
+        let rc2_bound = self.options.bound_core_radius_m.powi(2);
+        let rc2_line = |line: &wake::WakeLine| {
+            self.options.core_growth.core_radius_sq(
+                self.options.core_radius_m,
+                self.options.kinematic_viscosity,
+                line.age,
+            )
+        };
+        let mut bases = Vec::with_capacity(ns);
+        for k in 0..ns {
+            let l0 = self.wakes[k].lines.front().map(|l| (l.nodes.as_slice(), rc2_line(l)));
+            bases.push(Basis::new(&self.surfaces[k], &self.placed[k], l0, rc2_bound));
+        }
+        let colloc: Vec<(Vec3, Vec3)> = (0..ns)
+            .flat_map(|k| {
+                self.placed[k]
+                    .colloc
+                    .iter()
+                    .copied()
+                    .zip(self.placed[k].normals.iter().copied())
+            })
+            .collect();
+        let core = self.options.core;
+        let mut a_rows = vec![0.0; n * n];
+        let max_basis = bases.iter().map(|b| b.segs.len()).max().unwrap_or(0);
+        a_rows.par_chunks_mut(n).zip(colloc.par_iter()).for_each_init(
+            || {
+                (
+                    vec![0.0; max_basis],
+                    vec![0.0; max_basis],
+                    vec![0.0; max_basis],
+                    vec![0.0; max_basis],
+                )
+            },
+            |(ux, uy, uz, un), (row, (c, nrm))| {
+                for (k, b) in bases.iter().enumerate() {
+                    let m = b.segs.len();
+                    biot_savart::per_segment_velocities(core, &b.segs, c, &mut ux[..m], &mut uy[..m], &mut uz[..m]);
+                    for q in 0..m {
+                        un[q] = ux[q] * nrm.x + uy[q] * nrm.y + uz[q] * nrm.z;
+                    }
+                    b.columns(&un[..m], &mut row[self.offsets[k]..self.offsets[k + 1]]);
+                }
+            },
+        );
+        // Free-wake segments (surface-target cores = physical cores).
+        let free = self.free_wake_segments();
+        let colloc_pts: Vec<Vec3> = colloc.iter().map(|c| c.0).collect();
+        let u_wake = biot_savart::induced_velocities(core, &free, &colloc_pts);
+        let mut rhs = faer::Mat::<f64>::zeros(n, 1);
+        {
+            let mut i = 0;
+            for k in 0..ns {
+                for p in 0..self.surfaces[k].n_panels() {
+                    let (c, nrm) = colloc[i];
+                    let v = self.options.freestream_g + u_wake[i] - motions[k].velocity_at(&c);
+                    rhs[(i, 0)] = -nrm.dot(&v);
+                    let _ = p;
+                    i += 1;
+                }
+            }
+        }
+        // (5) solve
+        let a = faer::Mat::<f64>::from_fn(n, n, |i, j| a_rows[i * n + j]);
+        if a_rows.iter().any(|x| !x.is_finite()) || (0..n).any(|i| !rhs[(i, 0)].is_finite()) {
+            return Err(UvlmError::solver(
+                stage("assembly"),
+                "non-finite influence coefficients or right-hand side",
+            ));
+        }
+        let lu = a.partial_piv_lu();
+        let x = lu.solve(&rhs);
+        let gamma: Vec<f64> = (0..n).map(|i| x[(i, 0)]).collect();
+        if gamma.iter().any(|g| !g.is_finite()) {
+            return Err(UvlmError::solver(
+                stage("linear solve"),
+                "non-finite circulations (singular influence matrix?)",
+            ));
+        }
+        // Residual check: a singular matrix can give finite garbage.
+        let mut res_max = 0.0f64;
+        let mut b_max = 0.0f64;
+        for i in 0..n {
+            let r: f64 = (0..n).map(|j| a_rows[i * n + j] * gamma[j]).sum::<f64>() - rhs[(i, 0)];
+            res_max = res_max.max(r.abs());
+            b_max = b_max.max(rhs[(i, 0)].abs());
+        }
+        if res_max > 1e-6 * b_max.max(1e-300) && res_max > 1e-12 {
+            return Err(UvlmError::solver(
+                stage("linear solve"),
+                format!("residual {res_max:.3e} against right-hand side {b_max:.3e}: the influence matrix is (near) singular"),
+            ));
+        }
+        self.gamma = gamma;
+
+        // (6) loads
+        let dgdt = self.dgamma_dt();
+        let surfaces_loads = self.compute_loads(motions, moment_points_g, &dgdt, &free)?;
+        if surfaces_loads.iter().any(|l| {
+            !(l.force_g
+                .iter()
+                .chain(l.moment_g.iter())
+                .chain(l.force_kj_g.iter())
+                .chain(l.moment_kj_g.iter()))
+            .all(|x| x.is_finite())
+        }) {
+            return Err(UvlmError::solver(stage("loads"), "non-finite force or moment"));
+        }
+
+        if self.record_wake {
+            self.snapshot_wake();
+        }
+        // (7) shed and convect
+        self.convect_and_shed(motions, dt, &stage("wake convection"))?;
+        self.history.insert(0, (self.gamma.clone(), self.time));
+        self.history.truncate(2);
+        self.prev_poses = Some(motions.to_vec());
+        self.last_dt = Some(dt);
+        let out = StepLoads {
+            time: self.time,
+            step,
+            surfaces: surfaces_loads,
+        };
+        self.time += dt;
+        self.steps += 1;
+        Ok(out)
+    }
+
+    /// ∂Γ/∂t of the current circulations: BDF2 (variable step) with two previous steps, backward Euler with one,
+    /// zero on the first step (no history: the first step's unsteady term is omitted).
+    fn dgamma_dt(&self) -> Vec<f64> {
+        let t = self.time;
+        match self.history.as_slice() {
+            [] => vec![0.0; self.gamma.len()],
+            [(g1, t1)] => self.gamma.iter().zip(g1).map(|(g, g1)| (g - g1) / (t - t1)).collect(),
+            [(g1, t1), (g2, t2), ..] => {
+                let h2 = t - t1;
+                let h1 = t1 - t2;
+                let c0 = (2.0 * h2 + h1) / (h2 * (h1 + h2));
+                let c1 = -(h1 + h2) / (h1 * h2);
+                let c2 = h2 / (h1 * (h1 + h2));
+                self.gamma
+                    .iter()
+                    .zip(g1)
+                    .zip(g2)
+                    .map(|((g, g1), g2)| c0 * g + c1 * g1 + c2 * g2)
+                    .collect()
+            }
+        }
+    }
+
+    /// Segments of all free wake rings (material lines, stored circulations), wake cores.
+    fn free_wake_segments(&self) -> Segments {
+        let mut segs = Segments::default();
+        for w in &self.wakes {
+            if w.gamma.is_empty() || w.lines.len() < 2 {
+                continue;
+            }
+            let nr = w.gamma.len().min(w.lines.len() - 1);
+            let lines: Vec<&[Vec3]> = w.lines.iter().take(nr + 1).map(|l| l.nodes.as_slice()).collect();
+            let gam: Vec<&[f64]> = w.gamma.iter().take(nr).map(|g| g.as_slice()).collect();
+            let rc2: Vec<f64> = w
+                .lines
+                .iter()
+                .take(nr + 1)
+                .map(|l| {
+                    self.options.core_growth.core_radius_sq(
+                        self.options.core_radius_m,
+                        self.options.kinematic_viscosity,
+                        l.age,
+                    )
+                })
+                .collect();
+            wake::push_lattice_segments(&mut segs, &lines, &gam, &rc2);
+        }
+        segs
+    }
+
+    /// Segments of every surface's own lattice plus its attached ring, with the solved circulations. `rc2_wing` is
+    /// the squared core of the wing lines (bound guard for surface targets, physical core for wake targets).
+    fn bound_segments(&self, rc2_wing: f64) -> Segments {
+        let mut segs = Segments::default();
+        for (k, s) in self.surfaces.iter().enumerate() {
+            let ns1 = s.n_span + 1;
+            let rings = &self.placed[k].rings;
+            let g = &self.gamma[self.offsets[k]..self.offsets[k + 1]];
+            let mut lines: Vec<&[Vec3]> = (0..=s.n_chord).map(|i| &rings[i * ns1..(i + 1) * ns1]).collect();
+            let mut gam: Vec<&[f64]> = (0..s.n_chord).map(|i| &g[i * s.n_span..(i + 1) * s.n_span]).collect();
+            let mut rc2 = vec![rc2_wing; s.n_chord + 1];
+            if let Some(l0) = self.wakes[k].lines.front() {
+                lines.push(&l0.nodes);
+                gam.push(&g[(s.n_chord - 1) * s.n_span..]);
+                rc2.push(self.options.core_growth.core_radius_sq(
+                    self.options.core_radius_m,
+                    self.options.kinematic_viscosity,
+                    l0.age,
+                ));
+            }
+            wake::push_lattice_segments(&mut segs, &lines, &gam, &rc2);
+        }
+        segs
+    }
+
+    fn compute_loads(
+        &mut self,
+        motions: &[RigidMotion],
+        moment_points_g: &[Vec3],
+        dgdt: &[f64],
+        free: &Segments,
+    ) -> Result<Vec<SurfaceLoads>> {
+        let rho = self.options.rho;
+        let core = self.options.core;
+        let mut all = self.bound_segments(self.options.bound_core_radius_m.powi(2));
+        all.extend_from(free);
+        // Load points: panel centres, then midpoints of the bound segments (KJ), per surface.
+        let mut kj_segs: Vec<Vec<(Vec3, Vec3, f64)>> = Vec::with_capacity(self.surfaces.len());
+        for (k, s) in self.surfaces.iter().enumerate() {
+            let ns1 = s.n_span + 1;
+            let rings = &self.placed[k].rings;
+            let g = &self.gamma[self.offsets[k]..self.offsets[k + 1]];
+            let attached = self.wakes[k].attached();
+            let gr = |i: usize, j: usize| -> f64 {
+                if i < s.n_chord && j < s.n_span {
+                    g[i * s.n_span + j]
+                } else {
+                    0.0
+                }
+            };
+            let mut list = Vec::new();
+            for i in 0..=s.n_chord {
+                for j in 0..s.n_span {
+                    let mut net = gr(i, j) - if i > 0 { gr(i - 1, j) } else { 0.0 };
+                    if i == s.n_chord && attached {
+                        net = 0.0;
+                    }
+                    if net != 0.0 {
+                        list.push((rings[i * ns1 + j], rings[i * ns1 + j + 1], net));
+                    }
+                }
+            }
+            for i in 0..s.n_chord {
+                for j in 0..=s.n_span {
+                    let net = (if j > 0 { gr(i, j - 1) } else { 0.0 }) - gr(i, j);
+                    if net != 0.0 {
+                        list.push((rings[i * ns1 + j], rings[(i + 1) * ns1 + j], net));
+                    }
+                }
+            }
+            kj_segs.push(list);
+        }
+        let mut pts = Vec::new();
+        for (k, p) in self.placed.iter().enumerate() {
+            pts.extend_from_slice(&p.centres);
+            pts.extend(kj_segs[k].iter().map(|(a, b, _)| 0.5 * (a + b)));
+        }
+        let u = biot_savart::induced_velocities(core, &all, &pts);
+        let mut out = Vec::with_capacity(self.surfaces.len());
+        let mut q0 = 0;
+        for (k, s) in self.surfaces.iter().enumerate() {
+            let pl = &self.placed[k];
+            let m = &motions[k];
+            let np = s.n_panels();
+            let nsp = s.n_span;
+            let off = self.offsets[k];
+            let g = &self.gamma[off..off + np];
+            let dg = &dgdt[off..off + np];
+            let gr = |i: isize, j: isize| -> f64 {
+                if i < 0 || j < 0 || i as usize >= s.n_chord || j as usize >= nsp {
+                    0.0
+                } else {
+                    g[i as usize * nsp + j as usize]
+                }
+            };
+            let pref = moment_points_g[k];
+            let mut l = SurfaceLoads::default();
+            let mut strip_normal_force = vec![0.0; nsp];
+            for i in 0..s.n_chord {
+                for j in 0..nsp {
+                    let p = i * nsp + j;
+                    let c = pl.centres[p];
+                    let q = self.options.freestream_g + u[q0 + p] - m.velocity_at(&c);
+                    let (ii, jj) = (i as isize, j as isize);
+                    let cv = pl.chord_vec[p];
+                    let sv = pl.span_vec[p];
+                    let chord_term = (gr(ii, jj) - gr(ii - 1, jj)) * q.dot(&cv) / cv.norm_squared();
+                    let wl = if j == 0 { 1.0 } else { 0.5 };
+                    let wr = if j + 1 == nsp { 1.0 } else { 0.5 };
+                    let span_term = (wl * (gr(ii, jj) - gr(ii, jj - 1)) + wr * (gr(ii, jj + 1) - gr(ii, jj)))
+                        * q.dot(&sv)
+                        / sv.norm_squared();
+                    let dp = -rho * (dg[p] + chord_term + span_term);
+                    self.delta_p[off + p] = dp;
+                    let f = dp * s.areas()[p] * pl.normals[p];
+                    strip_normal_force[j] += dp * s.areas()[p];
+                    l.force_g += f;
+                    l.moment_g += (c - pref).cross(&f);
+                    // Added-mass (unsteady) part of the Kutta–Joukowski force, identical in both methods.
+                    let fu = -rho * dg[p] * s.areas()[p] * pl.normals[p];
+                    l.force_kj_g += fu;
+                    l.moment_kj_g += (c - pref).cross(&fu);
+                }
+            }
+            // Leading-edge suction per strip.
+            let ns1 = nsp + 1;
+            for j in 0..nsp {
+                let a = pl.nodes[j];
+                let b = pl.nodes[j + 1];
+                let le = b - a;
+                let n0 = pl.normals[j];
+                let t = le.cross(&n0);
+                let tn = t.norm();
+                if tn == 0.0 {
+                    continue;
+                }
+                let t = t / tn;
+                let m0 = 0.5 * (a + b);
+                let mid = |i: usize| 0.5 * (pl.nodes[i * ns1 + j] + pl.nodes[i * ns1 + j + 1]);
+                let x1 = (m0 - mid(1)).dot(&t);
+                let second = (s.n_chord >= 2).then(|| (g[nsp + j], (m0 - mid(2)).dot(&t)));
+                let cc = edge_singularity(g[j], x1, second);
+                let mag = 0.25 * std::f64::consts::PI * rho * cc * cc * le.norm();
+                let fs = match self.options.lev {
+                    LevModel::Off => mag * t,
+                    LevModel::PolhamusSuctionAnalogy => mag * strip_normal_force[j].signum() * n0,
+                };
+                l.suction_force_g += fs;
+                l.force_g += fs;
+                l.moment_g += (m0 - pref).cross(&fs);
+            }
+            // Kutta–Joukowski on bound segments.
+            let ub = &u[q0 + np..q0 + np + kj_segs[k].len()];
+            for ((a, b, gnet), ui) in kj_segs[k].iter().zip(ub) {
+                let mpt = 0.5 * (a + b);
+                let q = self.options.freestream_g + ui - m.velocity_at(&mpt);
+                let f = rho * gnet * q.cross(&(b - a));
+                l.force_kj_g += f;
+                l.moment_kj_g += (mpt - pref).cross(&f);
+            }
+            q0 += np + kj_segs[k].len();
+            out.push(l);
+        }
+        Ok(out)
+    }
+
+    fn convect_and_shed(&mut self, motions: &[RigidMotion], dt: f64, stage: &str) -> Result<()> {
+        let ns = self.surfaces.len();
+        // Targets: every material node, then every attachment line.
+        let mut pts = Vec::new();
+        for w in &self.wakes {
+            for l in &w.lines {
+                pts.extend_from_slice(&l.nodes);
+            }
+        }
+        let n_mat = pts.len();
+        for (k, s) in self.surfaces.iter().enumerate() {
+            pts.extend_from_slice(&self.placed[k].rings[s.n_chord * (s.n_span + 1)..]);
+        }
+        let mut vel = vec![self.options.freestream_g; pts.len()];
+        if self.options.wake == WakeModel::Free {
+            let mut segs = self.bound_segments(self.options.core_radius_m.powi(2));
+            segs.extend_from(&self.free_wake_segments());
+            biot_savart::add_induced_velocities(self.options.core, &segs, &pts, &mut vel);
+        }
+        if vel.iter().any(|v| !v.iter().all(|x| x.is_finite())) {
+            return Err(UvlmError::solver(stage, "non-finite wake velocity"));
+        }
+        let _ = motions;
+        let mut k0 = 0;
+        let mut ka = n_mat;
+        for k in 0..ns {
+            let s = &self.surfaces[k];
+            let nm = self.wakes[k].n_material_nodes();
+            self.wakes[k].convect(&vel[k0..k0 + nm], dt);
+            k0 += nm;
+            let na = s.n_span + 1;
+            let a = &self.placed[k].rings[s.n_chord * na..];
+            let conv: Vec<Vec3> = a.iter().zip(&vel[ka..ka + na]).map(|(p, v)| p + dt * v).collect();
+            ka += na;
+            let off = self.offsets[k];
+            let gte = self.gamma[off + (s.n_chord - 1) * s.n_span..off + s.n_panels()].to_vec();
+            self.wakes[k].shed(gte, conv, dt, self.options.wake_max_rows);
+        }
+        Ok(())
+    }
+}
+
+/// Move a surface's local geometry to G.
+fn place(s: &SurfaceMesh, m: &RigidMotion) -> Placed {
+    let g = s.geom();
+    let pts = |v: &[Vec3]| v.iter().map(|p| m.point_to_g(p)).collect::<Vec<_>>();
+    let vecs = |v: &[Vec3]| v.iter().map(|p| m.vector_to_g(p)).collect::<Vec<_>>();
+    Placed {
+        nodes: pts(&s.nodes_local),
+        rings: pts(&g.ring_nodes),
+        colloc: pts(&g.collocation),
+        centres: pts(&g.centres),
+        normals: vecs(&g.normals),
+        chord_vec: vecs(&g.chord_vec),
+        span_vec: vecs(&g.span_vec),
+    }
+}
+
+/// Unit-circulation basis segments of one surface's lattice and attached ring, and how rings combine them.
+struct Basis {
+    segs: Segments,
+    n_chord: usize,
+    n_span: usize,
+    attached: bool,
+    off_c: usize,
+    off_w: usize,
+    off_l: usize,
+}
+
+impl Basis {
+    fn new(s: &SurfaceMesh, p: &Placed, l0: Option<(&[Vec3], f64)>, rc2_bound: f64) -> Self {
+        let (nc, nsp) = (s.n_chord, s.n_span);
+        let ns1 = nsp + 1;
+        let r = &p.rings;
+        let mut segs = Segments::with_capacity((nc + 1) * nsp + nc * ns1 + 2 * ns1);
+        for i in 0..=nc {
+            for j in 0..nsp {
+                segs.push(&r[i * ns1 + j], &r[i * ns1 + j + 1], 1.0, rc2_bound);
+            }
+        }
+        let off_c = segs.len();
+        for i in 0..nc {
+            for j in 0..ns1 {
+                segs.push(&r[i * ns1 + j], &r[(i + 1) * ns1 + j], 1.0, rc2_bound);
+            }
+        }
+        let off_w = segs.len();
+        let mut off_l = off_w;
+        let attached = l0.is_some();
+        if let Some((l0, rc2_l)) = l0 {
+            let rc2_w = 0.5 * (rc2_bound + rc2_l);
+            for j in 0..ns1 {
+                segs.push(&r[nc * ns1 + j], &l0[j], 1.0, rc2_w);
+            }
+            off_l = segs.len();
+            for j in 0..nsp {
+                segs.push(&l0[j], &l0[j + 1], 1.0, rc2_l);
+            }
+        }
+        Self {
+            segs,
+            n_chord: nc,
+            n_span: nsp,
+            attached,
+            off_c,
+            off_w,
+            off_l,
+        }
+    }
+
+    /// Combine per-basis normal velocities `un` into the influence coefficients of this surface's rings.
+    fn columns(&self, un: &[f64], row: &mut [f64]) {
+        let (nc, nsp) = (self.n_chord, self.n_span);
+        let ns1 = nsp + 1;
+        let sp = |i: usize, j: usize| un[i * nsp + j];
+        let ch = |i: usize, j: usize| un[self.off_c + i * ns1 + j];
+        for i in 0..nc {
+            for j in 0..nsp {
+                let mut v = sp(i, j) + ch(i, j + 1) - ch(i, j);
+                if i + 1 == nc && self.attached {
+                    v += un[self.off_w + j + 1] - un[self.off_w + j] - un[self.off_l + j];
+                } else {
+                    v -= sp(i + 1, j);
+                }
+                row[i * nsp + j] = v;
+            }
+        }
+    }
+}
+
+/// Check helper exposed for the bindings: a finite scalar.
+pub fn check_dt(dt: f64) -> Result<f64> {
+    check_finite("dt", dt)?;
+    check_positive("dt", dt)
+}

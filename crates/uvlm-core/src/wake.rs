@@ -1,0 +1,324 @@
+//! The wake of each lifting surface: material lines of wake nodes with ring circulations, shedding at the trailing
+//! edge (Kutta condition), second-order convection, the bound on its length, and the handling of wake nodes that
+//! would cross a lifting surface.
+//!
+//! Frames and units: wake nodes live in G (m); velocities in G (m/s); circulations m²/s (positive right-handed
+//! about the normal of the surface that shed them, as on the surface, see `lattice`); ages in s.
+//!
+//! Layout during a step of the solver (surface with `n_span` panels):
+//! * the *attachment line* A is the trailing-edge ring's rear segment (a quarter of the last panel behind the
+//!   trailing edge, Katz & Plotkin 2001 §13.12), owned by the surface;
+//! * material lines L_0, L_1, …, L_R (newest first), each `n_span + 1` nodes; the *attached ring* A → L_0 carries the
+//!   current trailing-edge circulation (an implicit Kutta condition: it is part of the unknowns, so A carries no
+//!   net vorticity), ring r between L_r and L_{r+1} carries the circulation shed `r + 1` steps ago.
+//!
+//! Shedding (second order): the vorticity shed during [t_n, t_{n+1}] is Γ_TE(t_{n+1}) − Γ_TE(t_n); it is placed on
+//! L_0, the material line that passed the attachment line at the half step t_{n+1/2}. To second order in dt that line
+//! is the midpoint of A(t_{n+1}) and the attachment points A(t_n) convected over dt, which is how L_0 is created at
+//! the start of each step. The first shed line (the starting vortex) is the convected attachment line itself.
+//!
+//! Convection: Adams–Bashforth 2 on each node's velocity (variable-step form x += dt((1 + r/2)u_n − (r/2)u_{n−1}),
+//! r = dt_n/dt_{n−1}); a line's first move, with no velocity history, is explicit Euler (a one-off O(dt²) error).
+//!
+//! Surface crossing: a rigid surface is fixed in its local frame, so a wake node crosses it during a step exactly
+//! when the node's path, written in that frame from its previous position (previous pose) to its new position (new
+//! pose), intersects one of the surface's panels (each split into two triangles). Such a node is put back on the
+//! side it came from, at the intersection point plus [`CROSSING_OFFSET_FRACTION`] of the panel size (√area) along
+//! the panel normal. The circulation is untouched; the correction only stops a vortex from passing through a
+//! surface, which potential flow forbids and which makes a free wake blow up in hover.
+
+use crate::biot_savart::Segments;
+use crate::geometry::{RigidMotion, Vec3};
+use crate::lattice::SurfaceMesh;
+use std::collections::VecDeque;
+
+/// How the wake moves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum WakeModel {
+    /// Wake nodes convect with the local velocity: free stream plus the velocity induced by all surfaces and wakes.
+    #[default]
+    Free,
+    /// Wake nodes convect with the free stream only (a rigid, prescribed wake, as in linear theory).
+    Prescribed,
+}
+
+/// Offset at which a wake node that would cross a panel is kept, as a fraction of that panel's size √area.
+/// Small enough not to disturb the wake's geometry, large compared with round-off.
+pub const CROSSING_OFFSET_FRACTION: f64 = 0.05;
+
+/// One material line of wake nodes.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct WakeLine {
+    /// Node positions in G, `n_span + 1`.
+    pub nodes: Vec<Vec3>,
+    /// Time since the line was shed (s).
+    pub age: f64,
+    /// Velocities and time step of the previous convection (for Adams–Bashforth 2).
+    pub vel_prev: Option<(Vec<Vec3>, f64)>,
+    /// Positions before the last convection (for the crossing test).
+    pub nodes_prev: Option<Vec<Vec3>>,
+}
+
+/// The wake of one surface.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub(crate) struct SurfaceWake {
+    /// Material lines, newest first.
+    pub lines: VecDeque<WakeLine>,
+    /// Ring circulations, newest first; ring r lies between `lines[r]` and `lines[r + 1]`.
+    pub gamma: VecDeque<Vec<f64>>,
+    /// The attachment line of the previous step convected to the current time (creates L_0).
+    pub pending: Option<Vec<Vec3>>,
+}
+
+impl SurfaceWake {
+    /// Whether the attached ring A → L_0 exists (false before the first shedding).
+    pub fn attached(&self) -> bool {
+        !self.lines.is_empty()
+    }
+
+    /// Create L_0 at the start of a step from the current attachment line (see the module documentation).
+    /// `dt_prev` is the previous time step.
+    pub fn begin_step(&mut self, attachment_g: &[Vec3], dt_prev: f64) {
+        if let Some(p) = self.pending.take() {
+            let nodes = attachment_g.iter().zip(&p).map(|(a, b)| 0.5 * (a + b)).collect();
+            self.lines.push_front(WakeLine {
+                nodes,
+                age: 0.5 * dt_prev,
+                vel_prev: None,
+                nodes_prev: None,
+            });
+        }
+    }
+
+    /// After the solve: record the trailing-edge circulation `gamma_te` as the newest free ring, store the
+    /// convected attachment line, and drop rings beyond `max_rows`.
+    pub fn shed(&mut self, gamma_te: Vec<f64>, attachment_convected: Vec<Vec3>, dt: f64, max_rows: Option<usize>) {
+        if self.lines.is_empty() {
+            // The starting vortex: the material line that was on the attachment line at the previous time.
+            self.lines.push_back(WakeLine {
+                nodes: attachment_convected.clone(),
+                age: dt,
+                vel_prev: None,
+                nodes_prev: None,
+            });
+        }
+        self.pending = Some(attachment_convected);
+        self.gamma.push_front(gamma_te);
+        if let Some(max) = max_rows {
+            while self.gamma.len() > max {
+                self.gamma.pop_back();
+                self.lines.pop_back();
+            }
+        }
+    }
+
+    /// Number of material wake nodes.
+    pub fn n_material_nodes(&self) -> usize {
+        self.lines.iter().map(|l| l.nodes.len()).sum()
+    }
+
+    /// Move every material line by the velocities `vel` (concatenated in line order) over `dt` (AB2).
+    pub fn convect(&mut self, vel: &[Vec3], dt: f64) {
+        let mut k = 0;
+        for line in self.lines.iter_mut() {
+            let n = line.nodes.len();
+            let u = &vel[k..k + n];
+            k += n;
+            let old = line.nodes.clone();
+            match &line.vel_prev {
+                Some((u_prev, dt_prev)) => {
+                    let r = dt / dt_prev;
+                    for ((x, un), up) in line.nodes.iter_mut().zip(u).zip(u_prev) {
+                        *x += dt * ((1.0 + 0.5 * r) * un - (0.5 * r) * up);
+                    }
+                }
+                None => {
+                    for (x, un) in line.nodes.iter_mut().zip(u) {
+                        *x += dt * un;
+                    }
+                }
+            }
+            line.nodes_prev = Some(old);
+            line.vel_prev = Some((u.to_vec(), dt));
+            line.age += dt;
+        }
+    }
+}
+
+/// Append the net-circulation segments of a ring lattice: `lines[k]` are `n + 1` nodes, ring r (between lines r and
+/// r+1, spanwise slot j) has circulation `gammas[r][j]`, `rc2[k]` is the squared core radius on line k (a chordwise
+/// segment takes the mean of its two lines). Segments whose net circulation is exactly zero are skipped. Segment
+/// order is fixed: spanwise segments line by line, then chordwise segments row by row.
+pub(crate) fn push_lattice_segments(out: &mut Segments, lines: &[&[Vec3]], gammas: &[&[f64]], rc2: &[f64]) {
+    debug_assert_eq!(lines.len(), gammas.len() + 1);
+    let nr = gammas.len();
+    if nr == 0 {
+        return;
+    }
+    let n = gammas[0].len();
+    for k in 0..=nr {
+        for j in 0..n {
+            let g_after = if k < nr { gammas[k][j] } else { 0.0 };
+            let g_before = if k > 0 { gammas[k - 1][j] } else { 0.0 };
+            let g = g_after - g_before;
+            if g != 0.0 {
+                out.push(&lines[k][j], &lines[k][j + 1], g, rc2[k]);
+            }
+        }
+    }
+    for k in 0..nr {
+        let rc = 0.5 * (rc2[k] + rc2[k + 1]);
+        for j in 0..=n {
+            let left = if j > 0 { gammas[k][j - 1] } else { 0.0 };
+            let right = if j < n { gammas[k][j] } else { 0.0 };
+            let g = left - right;
+            if g != 0.0 {
+                out.push(&lines[k][j], &lines[k + 1][j], g, rc);
+            }
+        }
+    }
+}
+
+/// Intersection parameter s in (0, 1] of the segment p → q with triangle (a, b, c), if any (Möller–Trumbore).
+fn segment_triangle(p: &Vec3, q: &Vec3, a: &Vec3, b: &Vec3, c: &Vec3) -> Option<f64> {
+    let d = q - p;
+    let e1 = b - a;
+    let e2 = c - a;
+    let h = d.cross(&e2);
+    let det = e1.dot(&h);
+    let scale = e1.norm() * e2.norm() * d.norm();
+    if det.abs() <= 1e-14 * scale {
+        return None;
+    }
+    let inv = 1.0 / det;
+    let s = p - a;
+    let u = inv * s.dot(&h);
+    if !(0.0..=1.0).contains(&u) {
+        return None;
+    }
+    let qv = s.cross(&e1);
+    let v = inv * d.dot(&qv);
+    if v < 0.0 || u + v > 1.0 {
+        return None;
+    }
+    let t = inv * e2.dot(&qv);
+    (t > 0.0 && t <= 1.0).then_some(t)
+}
+
+/// Keep a wake node from crossing a surface during the last step (see the module documentation). `old_g` is the
+/// node's position at the previous time, `new_g` its convected position; `pose_old`/`pose_new` the surface's poses.
+/// Returns the corrected position if the path crossed a panel.
+pub(crate) fn uncross(
+    mesh: &SurfaceMesh,
+    bbox_local: &(Vec3, Vec3),
+    pose_old: &RigidMotion,
+    pose_new: &RigidMotion,
+    old_g: &Vec3,
+    new_g: &Vec3,
+) -> Option<Vec3> {
+    let p = pose_old.point_to_local(old_g);
+    let q = pose_new.point_to_local(new_g);
+    let (lo, hi) = bbox_local;
+    let plo = p.inf(&q);
+    let phi = p.sup(&q);
+    if (0..3).any(|k| phi[k] < lo[k] || plo[k] > hi[k]) {
+        return None;
+    }
+    let ns = mesh.n_span;
+    let mut best: Option<(f64, usize)> = None;
+    for i in 0..mesh.n_chord {
+        for j in 0..ns {
+            let (p00, p01, p11, p10) = (
+                mesh.node(i, j),
+                mesh.node(i, j + 1),
+                mesh.node(i + 1, j + 1),
+                mesh.node(i + 1, j),
+            );
+            for (a, b, c) in [(p00, p01, p11), (p00, p11, p10)] {
+                if let Some(t) = segment_triangle(&p, &q, &a, &b, &c) {
+                    if best.is_none_or(|(tb, _)| t < tb) {
+                        best = Some((t, i * ns + j));
+                    }
+                }
+            }
+        }
+    }
+    let (t, k) = best?;
+    let n = mesh.normals_local()[k];
+    let hit = p + t * (q - p);
+    let side = if (p - hit).dot(&n) >= 0.0 { 1.0 } else { -1.0 };
+    let offset = CROSSING_OFFSET_FRACTION * mesh.areas()[k].sqrt();
+    Some(pose_new.point_to_g(&(hit + side * offset * n)))
+}
+
+/// Local bounding box of a mesh, padded by the crossing offset of its largest panel.
+pub(crate) fn mesh_bbox(mesh: &SurfaceMesh) -> (Vec3, Vec3) {
+    let mut lo = mesh.nodes_local[0];
+    let mut hi = lo;
+    for p in &mesh.nodes_local {
+        lo = lo.inf(p);
+        hi = hi.sup(p);
+    }
+    let pad = mesh.areas().iter().fold(0.0f64, |m, a| m.max(a.sqrt())) * CROSSING_OFFSET_FRACTION * 2.0;
+    (lo - Vec3::repeat(pad), hi + Vec3::repeat(pad))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lattice::{Planform, Spacing};
+
+    #[test]
+    fn lattice_segments_cancel_between_equal_rings() {
+        // Two rings of equal circulation side by side: the shared chordwise leg vanishes.
+        let l0 = [
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(0.0, 1.0, 0.0),
+            Vec3::new(0.0, 2.0, 0.0),
+        ];
+        let l1 = [
+            Vec3::new(-1.0, 0.0, 0.0),
+            Vec3::new(-1.0, 1.0, 0.0),
+            Vec3::new(-1.0, 2.0, 0.0),
+        ];
+        let g = [1.0, 1.0];
+        let mut s = Segments::default();
+        push_lattice_segments(&mut s, &[&l0, &l1], &[&g], &[0.0, 0.0]);
+        assert_eq!(s.len(), 6);
+    }
+
+    #[test]
+    fn node_crossing_a_plate_is_kept_on_its_side() {
+        let mesh = Planform::rectangular(1.0, 1.0)
+            .unwrap()
+            .mesh(2, 2, Spacing::Uniform, Spacing::Uniform)
+            .unwrap();
+        let bbox = mesh_bbox(&mesh);
+        let pose = RigidMotion::identity();
+        // A node at z = +0.1 pushed to z = −0.1 through the plate at (−0.2, 0.5).
+        let old = Vec3::new(-0.2, 0.5, 0.1);
+        let new = Vec3::new(-0.2, 0.5, -0.1);
+        let fixed = uncross(&mesh, &bbox, &pose, &pose, &old, &new).expect("crossing detected");
+        assert!(fixed.z > 0.0 && fixed.z < 0.05, "{fixed:?}");
+        assert!((fixed.x + 0.2).abs() < 1e-12 && (fixed.y - 0.5).abs() < 1e-12);
+        // A node that stays on one side, or passes beside the plate, is untouched.
+        assert!(uncross(&mesh, &bbox, &pose, &pose, &old, &Vec3::new(-0.2, 0.5, 0.01)).is_none());
+        assert!(uncross(
+            &mesh,
+            &bbox,
+            &pose,
+            &pose,
+            &Vec3::new(0.0, 2.0, 0.1),
+            &Vec3::new(0.0, 2.0, -0.1)
+        )
+        .is_none());
+        // The plate moving up through a resting node: the node stays below, in the plate's new position.
+        let up = RigidMotion {
+            origin_g: Vec3::new(0.0, 0.0, 0.2),
+            ..RigidMotion::identity()
+        };
+        let node = Vec3::new(-0.2, 0.5, 0.1);
+        let fixed = uncross(&mesh, &bbox, &pose, &up, &node, &node).expect("crossing detected");
+        assert!(fixed.z < 0.2 && fixed.z > 0.15, "{fixed:?}");
+    }
+}

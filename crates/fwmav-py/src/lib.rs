@@ -5,6 +5,7 @@ mod convert;
 mod errors;
 mod kernel;
 mod mesh;
+mod solver;
 
 use pyo3::prelude::*;
 
@@ -15,5 +16,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<mesh::SurfaceMesh>()?;
     m.add_class::<body::BodyMesh>()?;
     m.add_class::<body::BodySolver>()?;
+    m.add_class::<solver::UvlmSolver>()?;
     Ok(())
 }

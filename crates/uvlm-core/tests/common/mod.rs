@@ -11,9 +11,14 @@ pub fn elliptic_wing(ar: f64, n_chord: usize, n_span: usize) -> SurfaceMesh {
     let s = 1.0;
     let c0 = 8.0 * s / (std::f64::consts::PI * ar);
     let n = 2001;
-    let y: Vec<f64> = (0..n).map(|k| -s * (std::f64::consts::PI * k as f64 / (n - 1) as f64).cos()).collect();
+    let y: Vec<f64> = (0..n)
+        .map(|k| -s * (std::f64::consts::PI * k as f64 / (n - 1) as f64).cos())
+        .collect();
     let c: Vec<f64> = y.iter().map(|y| c0 * (1.0 - (y / s).powi(2)).max(0.0).sqrt()).collect();
-    Planform::from_chord(y, &c, 0.25).unwrap().mesh(n_chord, n_span, Spacing::Uniform, Spacing::Cosine).unwrap()
+    Planform::from_chord(y, &c, 0.25)
+        .unwrap()
+        .mesh(n_chord, n_span, Spacing::Uniform, Spacing::Cosine)
+        .unwrap()
 }
 
 /// Rectangular plate of span `span` (y from −span/2 to span/2) and chord `chord`.
@@ -26,7 +31,10 @@ pub fn rect_plate(span: f64, chord: f64, n_chord: usize, n_span: usize, span_spa
 
 /// Pose of a wing pitched nose-up by `alpha` (rad) about its local origin.
 pub fn pitched(alpha: f64) -> RigidMotion {
-    RigidMotion { r_g_local: rot_y(-alpha), ..RigidMotion::identity() }
+    RigidMotion {
+        r_g_local: rot_y(-alpha),
+        ..RigidMotion::identity()
+    }
 }
 
 /// Steady solve by two steps, the second with a very long step, so that the attached wake ring is a horseshoe

@@ -1,0 +1,260 @@
+//! `UvlmSolver`: the unsteady vortex-lattice solver owning the aerodynamic state (meshes, wakes, history) between
+//! steps. A step copies only the small pose and load arrays across the boundary.
+
+use numpy::ndarray::{Array2, Array3};
+use numpy::{IntoPyArray, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArray3};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use uvlm_core::biot_savart::CoreGrowth;
+use uvlm_core::geometry::{RigidMotion, Vec3};
+use uvlm_core::loads::LevModel;
+use uvlm_core::solver::{self, SolverOptions};
+use uvlm_core::wake::WakeModel;
+
+use crate::convert::{mat3s, to_array2, vec3, vec3s};
+use crate::errors::{config_error, to_pyerr};
+use crate::kernel::parse_core;
+use crate::mesh::SurfaceMesh;
+
+fn parse_wake(name: &str) -> PyResult<WakeModel> {
+    match name {
+        "free" => Ok(WakeModel::Free),
+        "prescribed" => Ok(WakeModel::Prescribed),
+        other => Err(config_error("wake", format!("{other:?}"), "'free' or 'prescribed'")),
+    }
+}
+
+fn parse_lev(name: &str) -> PyResult<LevModel> {
+    match name {
+        "off" => Ok(LevModel::Off),
+        "polhamus" => Ok(LevModel::PolhamusSuctionAnalogy),
+        other => Err(config_error("lev", format!("{other:?}"), "'off' or 'polhamus'")),
+    }
+}
+
+fn parse_growth(name: &str, delta: f64) -> PyResult<CoreGrowth> {
+    match name {
+        "constant" => Ok(CoreGrowth::Constant),
+        "lamb-oseen" => Ok(CoreGrowth::LambOseen {
+            eddy_viscosity_coefficient: delta,
+        }),
+        other => Err(config_error(
+            "core_growth",
+            format!("{other:?}"),
+            "'constant' or 'lamb-oseen'",
+        )),
+    }
+}
+
+fn grid3(v: &[Vec3], rows: usize, cols: usize) -> Array3<f64> {
+    Array3::from_shape_fn((rows, cols, 3), |(i, j, k)| v[i * cols + j][k])
+}
+
+fn grid2(v: &[f64], rows: usize, cols: usize) -> Array2<f64> {
+    Array2::from_shape_fn((rows, cols), |(i, j)| v[i * cols + j])
+}
+
+/// Unsteady vortex-lattice solver for several rigid lifting surfaces (see `uvlm_core::solver`). Every option is a
+/// named value; the defaults are those of the Rust core.
+#[pyclass(module = "fwmav._core")]
+pub struct UvlmSolver {
+    inner: solver::UvlmSolver,
+}
+
+#[pymethods]
+impl UvlmSolver {
+    #[new]
+    #[pyo3(signature = (
+        surfaces, rho = 1.225, freestream_g = None, wake = "free", core = "vatistas2", core_radius_m = 1e-3,
+        core_growth = "lamb-oseen", eddy_viscosity_coefficient = 1.0, kinematic_viscosity = 1.46e-5,
+        bound_core_radius_m = 1e-7, wake_max_rows = Some(240), lev = "off"
+    ))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        surfaces: Vec<SurfaceMesh>,
+        rho: f64,
+        freestream_g: Option<PyReadonlyArray1<'_, f64>>,
+        wake: &str,
+        core: &str,
+        core_radius_m: f64,
+        core_growth: &str,
+        eddy_viscosity_coefficient: f64,
+        kinematic_viscosity: f64,
+        bound_core_radius_m: f64,
+        wake_max_rows: Option<usize>,
+        lev: &str,
+    ) -> PyResult<Self> {
+        let options = SolverOptions {
+            rho,
+            freestream_g: match freestream_g {
+                Some(a) => vec3("freestream_g", &a)?,
+                None => Vec3::zeros(),
+            },
+            wake: parse_wake(wake)?,
+            core: parse_core(core)?,
+            core_radius_m,
+            core_growth: parse_growth(core_growth, eddy_viscosity_coefficient)?,
+            kinematic_viscosity,
+            bound_core_radius_m,
+            wake_max_rows,
+            lev: parse_lev(lev)?,
+        };
+        let meshes = surfaces.into_iter().map(|s| s.inner).collect();
+        let inner = solver::UvlmSolver::new(meshes, options).map_err(to_pyerr)?;
+        Ok(Self { inner })
+    }
+
+    /// Advance one step from t_n to t_n + dt. Row k of `origins_g` (K, 3), `rotations_g_local` (K, 3, 3),
+    /// `velocities_g` (K, 3) and `omegas_g` (K, 3) is surface k's local frame at t_n (pose, origin velocity, angular
+    /// velocity, all in G); `moment_points_g` (K, 3) are the points the moments are taken about. Returns the loads
+    /// at t_n as a dict of (K, 3) arrays: `force_g`, `moment_g` (pressure + leading-edge suction), `force_kj_g`,
+    /// `moment_kj_g` (unsteady Kutta–Joukowski), `suction_force_g`, plus `time` and `step`.
+    #[allow(clippy::too_many_arguments)]
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        origins_g: PyReadonlyArray2<'py, f64>,
+        rotations_g_local: PyReadonlyArray3<'py, f64>,
+        velocities_g: PyReadonlyArray2<'py, f64>,
+        omegas_g: PyReadonlyArray2<'py, f64>,
+        dt: f64,
+        moment_points_g: PyReadonlyArray2<'py, f64>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let o = vec3s("origins_g", &origins_g)?;
+        let r = mat3s("rotations_g_local", &rotations_g_local)?;
+        let v = vec3s("velocities_g", &velocities_g)?;
+        let w = vec3s("omegas_g", &omegas_g)?;
+        let m = vec3s("moment_points_g", &moment_points_g)?;
+        let n = o.len();
+        for (field, len) in [
+            ("rotations_g_local", r.len()),
+            ("velocities_g", v.len()),
+            ("omegas_g", w.len()),
+        ] {
+            if len != n {
+                return Err(config_error(
+                    field,
+                    format!("{len} rows"),
+                    &format!("{n} rows, one per surface"),
+                ));
+            }
+        }
+        let motions: Vec<RigidMotion> = (0..n)
+            .map(|k| RigidMotion {
+                origin_g: o[k],
+                r_g_local: r[k],
+                v_origin_g: v[k],
+                omega_g: w[k],
+            })
+            .collect();
+        let solver = &mut self.inner;
+        let loads = py.detach(|| solver.step(&motions, dt, &m)).map_err(to_pyerr)?;
+        let d = PyDict::new(py);
+        let pick = |f: &dyn Fn(&uvlm_core::loads::SurfaceLoads) -> Vec3| -> Vec<Vec3> {
+            loads.surfaces.iter().map(f).collect()
+        };
+        d.set_item("force_g", to_array2(py, &pick(&|s| s.force_g)))?;
+        d.set_item("moment_g", to_array2(py, &pick(&|s| s.moment_g)))?;
+        d.set_item("force_kj_g", to_array2(py, &pick(&|s| s.force_kj_g)))?;
+        d.set_item("moment_kj_g", to_array2(py, &pick(&|s| s.moment_kj_g)))?;
+        d.set_item("suction_force_g", to_array2(py, &pick(&|s| s.suction_force_g)))?;
+        d.set_item("time", loads.time)?;
+        d.set_item("step", loads.step)?;
+        Ok(d)
+    }
+
+    /// Forget the wakes and the history.
+    fn reset(&mut self) {
+        self.inner.reset();
+    }
+
+    /// Whether each step keeps a copy of the wake for `wake_nodes_g` (on by default).
+    fn set_record_wake(&mut self, on: bool) {
+        self.inner.set_record_wake(on);
+    }
+
+    /// Time of the next step (s).
+    #[getter]
+    fn time(&self) -> f64 {
+        self.inner.time()
+    }
+
+    /// Steps taken since construction or reset.
+    #[getter]
+    fn step_count(&self) -> usize {
+        self.inner.step_count()
+    }
+
+    #[getter]
+    fn n_surfaces(&self) -> usize {
+        self.inner.n_surfaces()
+    }
+
+    /// Surface k's nodes in G at the last step, (n_chord+1, n_span+1, 3).
+    fn surface_nodes_g<'py>(&self, py: Python<'py>, k: usize) -> PyResult<Bound<'py, PyArray3<f64>>> {
+        let (nc, ns) = self.shape(k)?;
+        let nodes = self.inner.surface_nodes_g(k).map_err(to_pyerr)?;
+        Ok(grid3(nodes, nc + 1, ns + 1).into_pyarray(py))
+    }
+
+    /// Surface k's panel centres in G at the last step, (n_chord, n_span, 3).
+    fn panel_centres_g<'py>(&self, py: Python<'py>, k: usize) -> PyResult<Bound<'py, PyArray3<f64>>> {
+        let (nc, ns) = self.shape(k)?;
+        let c = self.inner.panel_centres_g(k).map_err(to_pyerr)?;
+        Ok(grid3(c, nc, ns).into_pyarray(py))
+    }
+
+    /// Surface k's unit panel normals in G at the last step, (n_chord, n_span, 3).
+    fn panel_normals_g<'py>(&self, py: Python<'py>, k: usize) -> PyResult<Bound<'py, PyArray3<f64>>> {
+        let (nc, ns) = self.shape(k)?;
+        let c = self.inner.panel_normals_g(k).map_err(to_pyerr)?;
+        Ok(grid3(c, nc, ns).into_pyarray(py))
+    }
+
+    /// Surface k's ring circulations (m²/s) at the last step, (n_chord, n_span).
+    fn circulations<'py>(&self, py: Python<'py>, k: usize) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let (nc, ns) = self.shape(k)?;
+        let g = self.inner.circulations(k).map_err(to_pyerr)?;
+        Ok(grid2(g, nc, ns).into_pyarray(py))
+    }
+
+    /// Surface k's panel pressure jump Δp = p(−n) − p(+n) (Pa) at the last step, (n_chord, n_span).
+    fn pressure_jump<'py>(&self, py: Python<'py>, k: usize) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let (nc, ns) = self.shape(k)?;
+        let g = self.inner.panel_pressure_jump(k).map_err(to_pyerr)?;
+        Ok(grid2(g, nc, ns).into_pyarray(py))
+    }
+
+    /// Number of wake rows of surface k seen by the last solve (including the attached row).
+    fn n_wake_rows(&self, k: usize) -> PyResult<usize> {
+        self.inner.n_wake_rows(k).map_err(to_pyerr)
+    }
+
+    /// Surface k's wake nodes in G as seen by the last solve, (rows+1, n_span+1, 3), row 0 on the surface.
+    fn wake_nodes_g<'py>(&self, py: Python<'py>, k: usize) -> PyResult<Bound<'py, PyArray3<f64>>> {
+        let (_, ns) = self.shape(k)?;
+        let nodes = self.inner.wake_nodes_g(k).map_err(to_pyerr)?;
+        let rows = nodes.len() / (ns + 1);
+        Ok(grid3(&nodes, rows, ns + 1).into_pyarray(py))
+    }
+
+    /// Surface k's wake ring circulations (m²/s), (rows, n_span), newest first.
+    fn wake_circulations<'py>(&self, py: Python<'py>, k: usize) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let (_, ns) = self.shape(k)?;
+        let g = self.inner.wake_circulations(k).map_err(to_pyerr)?;
+        Ok(grid2(&g, g.len() / ns, ns).into_pyarray(py))
+    }
+}
+
+impl UvlmSolver {
+    fn shape(&self, k: usize) -> PyResult<(usize, usize)> {
+        match self.inner.surface(k) {
+            Some(s) => Ok((s.n_chord, s.n_span)),
+            None => Err(config_error(
+                "surface index",
+                k,
+                &format!("< {}", self.inner.n_surfaces()),
+            )),
+        }
+    }
+}

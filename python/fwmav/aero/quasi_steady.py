@@ -1,0 +1,206 @@
+"""Blade-element quasi-steady aerodynamics of flapping wings (and a drag-only body).
+
+Each wing is cut into ``n_strips`` spanwise blade elements. For a strip at span y (chord c, leading edge x_le,
+trailing edge x_te in the wing frame w, the span axis x = 0 through the hinge), with the strip's velocity
+relative to the air taken at the span axis, ``v = v_hinge + ω × r - wind`` (body motion, flapping and free stream
+all included, so advance-ratio effects follow), the spanwise component removed, chordwise ``v_c = v·x_w`` and
+normal ``v_n = v·z_w`` components, speed ``U² = v_c² + v_n²`` and angle of attack ``α = atan2(-v_n, v_c)``:
+
+1. Translational circulation: lift ``½ρU²c dy C_L(α)`` perpendicular to the relative velocity (in the chord-normal
+   plane) and drag ``½ρU²c dy C_D(α)`` opposing it, with the π-periodic forms ``C_L = A sin 2α`` and
+   ``C_D = B - C cos 2α`` of Wang, Birch & Dickinson 2004 (J. Exp. Biol. 207:449). Coefficient sets:
+
+   - ``"dickinson1999"`` (default): A = 1.814, B = 1.785, C = 1.550, the least-squares sin-form over 0-90° of the
+     revolving robotic-wing fits of Dickinson, Lehmann & Sane 1999 (Science 284:1954),
+     ``C_L = 0.225 + 1.58 sin(2.13α - 7.20°)``, ``C_D = 1.92 - 1.55 cos(2.04α - 9.82°)`` (α in degrees). Over
+     0-90° it departs from those fits by at most 0.10 in C_L and 0.16 in C_D (both near 0° and 90°, where the fits
+     are not π-periodic); at the hawkmoth's 35° mid-stroke incidence by +0.02 and +0.07. The original fits folded
+     onto |α| ≤ 90° jump by 0.03 and 0.10 in C_L at 0° and 90° (every stroke reversal), which would spoil the
+     second-order time integration; the sin-form is smooth. Dickinson's data include the stable leading-edge
+     vortex of a 3D revolving wing at Re ~ 100-1000, closer to a hawkmoth wing than 2D data.
+   - ``"wang2004"``: A = 1.2, B = 1.4, C = 1.0 (Wang, Birch & Dickinson 2004, 2D computations and experiments).
+
+   Centre of pressure: Dickinson et al. 1999 fit ``x̂_cp = 0.05 + 0.82 α/π`` (from the leading edge, α ≤ 90°), here
+   with slope 0.9/π so that it reaches mid-chord at 90° and stays continuous when the flow comes from the
+   trailing edge (then measured from the trailing edge).
+2. Rotational circulation (Sane & Dickinson 2002, J. Exp. Biol. 205:1087): ``Γ_rot = C_rot c² ω_p dy`` with
+   ``C_rot = π(0.75 - x̂0)`` (x̂0 the span-axis position behind the leading edge in chords, thin-airfoil theory)
+   and ω_p the absolute pitch rate (leading edge up positive, ``-ω·y_w``). The force ``ρ U × Γ`` is taken
+   perpendicular to the relative velocity as the Kutta-Joukowski theorem gives (Sane & Dickinson take it normal
+   to the chord; the two agree to first order in the inflow angle and the former is smooth through reversal);
+   it acts at the quarter chord, measured from whichever edge leads.
+3. Added mass (Sane & Dickinson 2002; flat-plate values from Newman 1977, Marine Hydrodynamics, §4.13):
+   normal force ``-ρ π c²/4 dy (a_mid·z_w) z_w`` with a_mid the absolute acceleration of the mid-chord point (it
+   contains the sweep acceleration, the rotation of the plate and the pitch acceleration about an off-centre
+   axis), and the pitching added inertia ``ρ π c⁴/128 dy`` about mid-chord.
+4. Body (optional): quadratic axial and cross-flow drag on the body's frontal and side areas with the vehicle's
+   drag coefficients, at the centroid of the side area.
+
+Not modelled: induced velocity (no wake), wing-wake interaction, wing-body interference, spanwise flow; the UVLM
+model covers those. Force and moment of each wing are in G, moments about the hinge (see :mod:`fwmav.aero.base`).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from fwmav.aero.base import AeroLoads, AeroModel, BodyMotion, SurfaceMesh, WingMotion
+from fwmav.errors import invalid
+
+
+def _cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
+#: (A, B, C) of C_L = A sin 2α, C_D = B - C cos 2α
+COEFFICIENTS: dict[str, tuple[float, float, float]] = {
+    "dickinson1999": (1.814, 1.785, 1.550),
+    "wang2004": (1.2, 1.4, 1.0),
+}
+
+
+class QuasiSteadyModel(AeroModel):
+    """Blade-element quasi-steady model (stateless: ``step`` depends only on the motion at t).
+
+    Options: ``n_strips`` (blade elements per wing, default 20), ``coefficients`` ('dickinson1999' or
+    'wang2004'), ``rotational``, ``added_mass``, ``body_drag`` (switch each term, default all on)."""
+
+    name = "quasi-steady"
+
+    def __init__(
+        self,
+        n_strips: int = 20,
+        coefficients: str = "dickinson1999",
+        rotational: bool = True,
+        added_mass: bool = True,
+        body_drag: bool = True,
+    ) -> None:
+        if int(n_strips) < 1:
+            raise invalid("quasi-steady n_strips", n_strips, "an integer >= 1")
+        if coefficients not in COEFFICIENTS:
+            raise invalid("quasi-steady coefficients", coefficients, f"one of {sorted(COEFFICIENTS)}")
+        self.n_strips = int(n_strips)
+        self.coefficients = coefficients
+        self.rotational = bool(rotational)
+        self.added_mass = bool(added_mass)
+        self.body_drag = bool(body_drag)
+        self._last_strip_load: dict[str, np.ndarray] = {}
+
+    def reset(self, vehicle: Any, *, t0: float = 0.0, wind_G: np.ndarray | None = None) -> None:
+        self.vehicle = vehicle
+        self.wind_G = np.zeros(3) if wind_G is None else np.asarray(wind_G, dtype=float).reshape(3)
+        st = vehicle.planform.strips(self.n_strips)
+        self._y = st["y"]
+        self._dy = st["dy"]
+        self._c = st["chord"]
+        self._xle = st["x_le"]
+        self._xmid = 0.5 * (st["x_le"] + st["x_te"])
+        safe_c = np.where(self._c > 0, self._c, 1.0)
+        self._x0_hat = np.where(self._c > 0, self._xle / safe_c, 0.0)
+        self._c_rot = math.pi * (0.75 - self._x0_hat)
+        self._rho = float(vehicle.air_density)
+        self._last_strip_load = {}
+
+    # --- one wing -------------------------------------------------------------------------------------------
+    def wing_loads(self, wm: WingMotion) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Force (N) and moment about the hinge (N m) in G of one wing, and the strip normal loads (N/m²)."""
+        rho = self._rho
+        A, B, C = COEFFICIENTS[self.coefficients]
+        R = wm.R_G_w
+        e_c, e_s, e_n = R[:, 0], R[:, 1], R[:, 2]
+        y, dy, c, xle = self._y, self._dy, self._c, self._xle
+        w = wm.omega_G
+        w_x_es = _cross3(w, e_s)
+        # strip point on the span axis, r = y e_s relative to the hinge: v = v_h + y (ω × e_s)
+        v = (wm.v_hinge_G - self.wind_G)[None, :] + y[:, None] * w_x_es[None, :]
+        vc = v @ e_c
+        vn = v @ e_n
+        U2 = vc * vc + vn * vn
+        U = np.sqrt(U2)
+        Uinv = np.divide(1.0, U, out=np.zeros_like(U), where=U > 1e-12)
+        q_c = 0.5 * rho * c * dy
+        # translational: lift along e_L = (-vn e_c + vc e_n)/U, magnitude q c dy A U² sin 2α, U² sin 2α = -2 vc vn
+        lift = q_c * A * (-2.0 * vc * vn) * Uinv
+        drag = q_c * (B * U2 - C * (vc * vc - vn * vn)) * Uinv
+        f_c = lift * (-vn) - drag * vc  # components along e_c and e_n of the strip force
+        f_n = lift * vc - drag * vn
+        alpha_r = np.arctan2(np.abs(vn), np.abs(vc))
+        xcp_hat = 0.5 - np.sign(vc) * (0.45 - 0.9 * alpha_r / math.pi)
+        x_tr = xle - xcp_hat * c
+        fc_tot, fn_tot = f_c.copy(), f_n.copy()
+        # moment about the hinge of a force (fc e_c + fn e_n) at x e_c + y e_s: (x e_c + y e_s) × (...)
+        # e_c × e_n = -e_s, e_s × e_c = -e_n, e_s × e_n = e_c
+        m_c = y * f_n
+        m_s = -x_tr * f_n
+        m_n = -y * f_c
+        if self.rotational:
+            omega_p = -float(wm.omega_G @ e_s)
+            gamma = self._c_rot * c * c * omega_p * dy
+            fr_c = rho * gamma * (-vn)
+            fr_n = rho * gamma * vc
+            x_r = xle - (0.5 - 0.25 * vc * Uinv) * c
+            fc_tot += fr_c
+            fn_tot += fr_n
+            m_c += y * fr_n
+            m_s += -x_r * fr_n
+            m_n += -y * fr_c
+        if self.added_mass:
+            # mid-chord point r = x_mid e_c + y e_s: a = a_h + α × r + ω × (ω × r), only its e_n part is needed
+            al = wm.alpha_G
+            k_c = float((_cross3(al, e_c) + _cross3(w, _cross3(w, e_c))) @ e_n)
+            k_s = float((_cross3(al, e_s) + _cross3(w, w_x_es)) @ e_n)
+            a_n = float(wm.a_hinge_G @ e_n) + self._xmid * k_c + y * k_s
+            fa_n = -rho * math.pi * c * c / 4.0 * dy * a_n
+            fn_tot += fa_n
+            m_c += y * fa_n
+            m_s += -self._xmid * fa_n - rho * math.pi * c**4 / 128.0 * dy * float(wm.alpha_G @ e_s)
+        F = np.sum(fc_tot) * e_c + np.sum(fn_tot) * e_n
+        M = np.sum(m_c) * e_c + np.sum(m_s) * e_s + np.sum(m_n) * e_n
+        area = np.where(c > 0, c * dy, 1.0)
+        return F, M, fn_tot / area
+
+    def body_loads(self, body: BodyMotion) -> tuple[np.ndarray, np.ndarray]:
+        """Quadratic axial and cross-flow drag of the body (N) and its moment about the centre of mass (N m)."""
+        bd = self.vehicle.body
+        R = body.R_G_b
+        u = R.T @ (body.v_G - self.wind_G)
+        q = 0.5 * self._rho
+        f_b = np.empty(3)
+        f_b[0] = -q * bd.drag_coefficient_axial * bd.frontal_area * abs(u[0]) * u[0]
+        un = math.hypot(u[1], u[2])
+        f_b[1:] = -q * bd.drag_coefficient_normal * bd.side_area * un * u[1:]
+        F = R @ f_b
+        M = _cross3(R @ bd.centroid_b, F)
+        return F, M
+
+    def step(self, t: float, dt: float, body: BodyMotion, wings: dict[str, WingMotion]) -> AeroLoads:
+        force: dict[str, np.ndarray] = {}
+        moment: dict[str, np.ndarray] = {}
+        for side, wm in wings.items():
+            F, M, p = self.wing_loads(wm)
+            force[side], moment[side] = F, M
+            self._last_strip_load[side] = p
+        if self.body_drag:
+            force["body"], moment["body"] = self.body_loads(body)
+        else:
+            force["body"], moment["body"] = np.zeros(3), np.zeros(3)
+        return AeroLoads(force, moment)
+
+    def surfaces(self, body: BodyMotion, wings: dict[str, WingMotion]) -> list[SurfaceMesh]:
+        """Flat wing meshes with the strip normal load per area ('normal_load', N/m², along +z_w) as cell data."""
+        out = super().surfaces(body, wings)
+        pts_w, _ = self.vehicle.planform.mesh(12, 4)
+        for mesh in out:
+            side = mesh.name.removeprefix("wing_")
+            if side in self._last_strip_load:
+                # cell centres' span positions -> strip index
+                yc = pts_w[mesh.quads, 1].mean(axis=1)
+                k = np.clip((yc / self.vehicle.planform.span * self.n_strips).astype(int), 0, self.n_strips - 1)
+                mesh.cell_data["normal_load"] = self._last_strip_load[side][k]
+        return out
+
+
+__all__ = ["QuasiSteadyModel", "COEFFICIENTS"]

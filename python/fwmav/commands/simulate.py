@@ -1,0 +1,102 @@
+"""``fwmav simulate``: one free-flight (or tethered) run of a vehicle, writing the history, plots and VTK."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from pathlib import Path
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "simulate",
+        help="simulate free (or tethered) flight and write the time history and plots",
+        description=(
+            "Simulate the vehicle from rest at the hover attitude (or the given one) for N wingbeats. Writes "
+            "DIR/history.npz (documented arrays, see fwmav.history), DIR/history_wingbeats.csv (wingbeat "
+            "averages), DIR/summary.json and PNG plots; --vtk adds DIR/vtk/surfaces.pvd (ParaView). Angles on "
+            "the command line are in degrees."
+        ),
+    )
+    p.add_argument("--vehicle", metavar="TOML", help="vehicle file (default: the built-in hawkmoth)")
+    p.add_argument(
+        "--model",
+        default="quasi-steady",
+        choices=["quasi-steady", "uvlm", "none"],
+        help="aerodynamic model (default quasi-steady)",
+    )
+    p.add_argument("--wingbeats", type=int, default=5, help="number of wingbeats (default 5)")
+    p.add_argument("--steps-per-wingbeat", type=int, default=60, help="time steps per wingbeat (default 60)")
+    p.add_argument(
+        "--mode",
+        choices=["free", "tethered"],
+        default="free",
+        help="free flight or tethered (body motion prescribed; default free)",
+    )
+    p.add_argument(
+        "--pitch",
+        type=float,
+        default=None,
+        help="initial body pitch, deg nose-up (default: the stroke-plane angle, i.e. a horizontal stroke plane)",
+    )
+    p.add_argument("--speed", type=float, default=0.0, help="initial forward speed along x_G, m/s (default 0)")
+    p.add_argument("--out", metavar="DIR", default="fwmav-simulate", help="output folder (default ./fwmav-simulate)")
+    p.add_argument("--json", action="store_true", help="print the wingbeat-averaged summary as JSON")
+    p.add_argument("--vtk", action="store_true", help="also write the surfaces as a VTK time series (meshio)")
+    p.add_argument("--vtk-every", type=int, default=2, metavar="N", help="write every N-th step to VTK (default 2)")
+    p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from fwmav.errors import invalid
+    from fwmav.simulate import State, simulate
+    from fwmav.vehicle import hawkmoth, load_vehicle
+
+    vehicle = load_vehicle(args.vehicle) if args.vehicle else hawkmoth()
+    if args.wingbeats < 1:
+        raise invalid("--wingbeats", args.wingbeats, "an integer >= 1")
+    if args.vtk_every < 1:
+        raise invalid("--vtk-every", args.vtk_every, "an integer >= 1")
+    pitch = vehicle.stroke_plane_angle if args.pitch is None else math.radians(args.pitch)
+    state = State.from_euler(pitch=pitch, v_G=(args.speed, 0.0, 0.0))
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    writer = None
+    if args.vtk:
+        from fwmav.plots import VtkSeriesWriter
+
+        writer = VtkSeriesWriter(out / "vtk", every=args.vtk_every)
+    hist = simulate(
+        vehicle,
+        args.model,
+        state,
+        wingbeats=args.wingbeats,
+        steps_per_wingbeat=args.steps_per_wingbeat,
+        mode=args.mode,
+        progress=not args.no_progress,
+        on_step=writer,
+    )
+    if writer is not None:
+        writer.close()
+    hist.save(out / "history")
+    summary = hist.summary()
+    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    if not args.no_plots:
+        from fwmav.plots import plot_all
+
+        plot_all(hist, out)
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        print(vehicle.describe())
+        print(f"model {summary['model']}, mode {summary['mode']}, {summary['wingbeats']} wingbeats -> {out}/")
+        print(
+            f"last wingbeat: lift/weight {summary['lift_over_weight']:.3f}, "
+            f"P (Eq. 12) {summary['power_positive_W'] * 1e3:.2f} mW, signed {summary['power_signed_W'] * 1e3:.2f} mW, "
+            f"pitch {math.degrees(summary['euler_rad'][1]):.2f} deg, "
+            f"v_G [{', '.join(f'{x:.3f}' for x in summary['v_G_m_s'])}] m/s"
+        )
+    return 0

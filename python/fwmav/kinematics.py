@@ -1,0 +1,295 @@
+"""Wing kinematics: 3rd-order Fourier series of sweep, elevation and rotation (paper Eqs. 1-3) and the control
+inputs that later issues (trim, control, design) change.
+
+Angles are functions of the flapping phase ``psi`` (rad, ``psi = 2 pi f t`` at constant frequency):
+
+    angle(psi) = a0/2 + sum_{k=1..3} (a_k cos(k psi) + b_k sin(k psi))
+
+with analytic first and second derivatives. Everything here is in radians and Hz; degrees are converted where
+they are read (vehicle TOML, CLI).
+
+Control inputs (:class:`KinematicInputs`) are named additive offsets on the base kinematics:
+
+- ``phi0``: sweep bias (rad), added to the mean sweep of both wings (paper Eq. 10, pitch control). Positive
+  sweep moves the wings toward the tail (see :mod:`fwmav.frames`), so ``phi0 > 0`` moves the mean lift aft.
+- ``dphi_amp``: stroke-amplitude difference right minus left (rad, peak to peak): the right wing's oscillating
+  sweep is scaled to amplitude ``Phi + dphi_amp/2``, the left one to ``Phi - dphi_amp/2`` (paper §5, roll).
+- ``dalpha0``: mean-rotation difference right minus left (rad): ``+dalpha0/2`` on the right, ``-dalpha0/2`` on the
+  left (paper §5, roll).
+- ``delta_frequency``: flapping frequency change (Hz) from the base frequency (the paper's Δf).
+
+How inputs change mid-flight without jumps: a change takes effect only at a wingbeat boundary (phase a multiple
+of 2π) and is blended in over the following wingbeat with the quintic smoothstep ``s(τ) = 10τ³ - 15τ⁴ + 6τ⁵``
+(τ from 0 to 1), whose first and second derivatives vanish at both ends, so the joint angles, rates and
+accelerations stay continuous (and so do the joint torques). The frequency is blended the same way in time; the
+blending wingbeat lasts ``T = 2 / (f_old + f_new)``, which is exactly what makes the phase advance by 2π over it,
+so wingbeat boundaries stay at phase multiples of 2π and a fixed number of steps per wingbeat stays exact.
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from fwmav.errors import invalid
+
+TWO_PI = 2.0 * math.pi
+
+
+@dataclass(frozen=True)
+class FourierSeries:
+    """``a0/2 + sum_k a_k cos(k psi) + b_k sin(k psi)``, k = 1..3; coefficients in rad."""
+
+    a0: float
+    a: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    b: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "a0", float(self.a0))
+        object.__setattr__(self, "a", tuple(float(x) for x in self.a))
+        object.__setattr__(self, "b", tuple(float(x) for x in self.b))
+        if len(self.a) != 3 or len(self.b) != 3:
+            raise invalid("Fourier coefficients", (self.a, self.b), "three a_k and three b_k (k = 1..3)")
+        for name, v in [("a0", self.a0), *((f"a{k + 1}", x) for k, x in enumerate(self.a))] + [
+            (f"b{k + 1}", x) for k, x in enumerate(self.b)
+        ]:
+            if not math.isfinite(v):
+                raise invalid(f"Fourier coefficient {name}", v, "a finite number")
+
+    @property
+    def mean(self) -> float:
+        return 0.5 * self.a0
+
+    def oscillation(self, psi: float | np.ndarray, order: int = 0) -> float | np.ndarray:
+        """The zero-mean part (``order``-th derivative with respect to the phase psi, order 0..2)."""
+        out = 0.0
+        for k in (1, 2, 3):
+            ak, bk = self.a[k - 1], self.b[k - 1]
+            if ak == 0.0 and bk == 0.0:
+                continue
+            c, s = np.cos(k * psi), np.sin(k * psi)
+            if order == 0:
+                out = out + ak * c + bk * s
+            elif order == 1:
+                out = out + k * (-ak * s + bk * c)
+            elif order == 2:
+                out = out - k * k * (ak * c + bk * s)
+            else:
+                raise invalid("derivative order", order, "0, 1 or 2")
+        return out
+
+    def value(self, psi: float | np.ndarray) -> float | np.ndarray:
+        return self.mean + self.oscillation(psi)
+
+    def peak_to_peak(self) -> float:
+        """Max minus min over a cycle (rad), sampled finely (used to normalise the amplitude input)."""
+        x = self.oscillation(np.linspace(0.0, TWO_PI, 2049))
+        return float(np.max(x) - np.min(x))
+
+
+@dataclass(frozen=True)
+class WingKinematics:
+    """Base kinematics of one wing (the other is its mirror): three Fourier series and the frequency (Hz)."""
+
+    frequency: float
+    sweep: FourierSeries
+    elevation: FourierSeries
+    rotation: FourierSeries
+
+    def __post_init__(self) -> None:
+        f = float(self.frequency)
+        if not math.isfinite(f) or f <= 0:
+            raise invalid("kinematics.frequency", self.frequency, "a finite frequency > 0 Hz")
+        object.__setattr__(self, "frequency", f)
+
+    @property
+    def stroke_amplitude(self) -> float:
+        """Peak-to-peak sweep (rad)."""
+        return self.sweep.peak_to_peak()
+
+
+@dataclass(frozen=True)
+class KinematicInputs:
+    """Control inputs, additive on the base kinematics (rad, Hz). See the module docstring for signs."""
+
+    phi0: float = 0.0
+    dphi_amp: float = 0.0
+    dalpha0: float = 0.0
+    delta_frequency: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("phi0", "dphi_amp", "dalpha0", "delta_frequency"):
+            v = float(getattr(self, name))
+            if not math.isfinite(v):
+                raise invalid(f"inputs.{name}", v, "a finite number")
+            object.__setattr__(self, name, v)
+
+    def as_array(self) -> np.ndarray:
+        return np.array([self.phi0, self.dphi_amp, self.dalpha0, self.delta_frequency])
+
+    def replace(self, **changes: float) -> KinematicInputs:
+        return replace(self, **changes)
+
+
+@dataclass(frozen=True)
+class JointState:
+    """Joint angles ``q = [sweep, elevation, rotation]`` (rad) and their first and second time derivatives."""
+
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+
+
+def _smoothstep(tau: float) -> tuple[float, float, float]:
+    """Quintic smoothstep s, ds/dτ, d²s/dτ² on τ in [0, 1] (clamped outside)."""
+    if tau <= 0.0:
+        return 0.0, 0.0, 0.0
+    if tau >= 1.0:
+        return 1.0, 0.0, 0.0
+    t2 = tau * tau
+    s = t2 * tau * (10.0 - 15.0 * tau + 6.0 * t2)
+    ds = 30.0 * t2 * (1.0 - tau) ** 2
+    dds = 60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau)
+    return s, ds, dds
+
+
+def _smoothstep_integral(tau: float) -> float:
+    """∫_0^τ s(x) dx = 2.5τ⁴ - 3τ⁵ + τ⁶ (0.5 at τ = 1)."""
+    tau = min(max(tau, 0.0), 1.0)
+    return tau**4 * (2.5 - 3.0 * tau + tau * tau)
+
+
+@dataclass
+class _Segment:
+    t_start: float
+    psi_start: float
+    old: np.ndarray  # [phi0, dphi_amp, dalpha0, f]
+    new: np.ndarray
+    duration: float  # of the blending wingbeat
+
+
+@dataclass
+class FlappingSchedule:
+    """The joint angles of both wings as functions of time, with input changes at wingbeat boundaries.
+
+    ``joint_states(t)`` returns ``{'left': JointState, 'right': JointState}``. ``change_inputs(t, inputs)`` must be
+    called at a wingbeat boundary not earlier than the end of the last blending; it returns the duration of the
+    wingbeat that starts at ``t``.
+    """
+
+    kinematics: WingKinematics
+    inputs: KinematicInputs = field(default_factory=KinematicInputs)
+    _segments: list[_Segment] = field(init=False, repr=False)
+    _starts: list[float] = field(init=False, repr=False)
+    _phi_pp: float = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        u = self._vector(self.inputs)
+        self._segments = [_Segment(0.0, 0.0, u, u, 1.0 / u[3])]
+        self._starts = [0.0]
+        self._phi_pp = self.kinematics.sweep.peak_to_peak()
+
+    def _vector(self, inputs: KinematicInputs) -> np.ndarray:
+        f = self.kinematics.frequency + inputs.delta_frequency
+        if not math.isfinite(f) or f <= 0:
+            raise invalid("inputs.delta_frequency", inputs.delta_frequency, f"a flapping frequency > 0 (got {f} Hz)")
+        return np.array([inputs.phi0, inputs.dphi_amp, inputs.dalpha0, f])
+
+    def frequency_now(self) -> float:
+        return float(self._segments[-1].new[3])
+
+    def wingbeat_duration(self) -> float:
+        """Duration of a wingbeat at the current (latest) inputs, s."""
+        return 1.0 / self.frequency_now()
+
+    def change_inputs(self, t: float, inputs: KinematicInputs) -> float:
+        """Blend to ``inputs`` over the wingbeat starting at ``t``; returns that wingbeat's duration (s)."""
+        last = self._segments[-1]
+        new = self._vector(inputs)
+        tol = 1e-9 * max(1.0, abs(t))
+        if t < last.t_start + last.duration - tol:
+            raise invalid("input change time", t, f">= {last.t_start + last.duration} (the end of the last blend)")
+        psi = self.phase(t)
+        k = round(psi / TWO_PI)
+        if abs(psi - TWO_PI * k) > 1e-6:
+            raise invalid("input change time", t, "a wingbeat boundary (phase a multiple of 2 pi)")
+        self.inputs = inputs
+        if np.array_equal(new, last.new):
+            return 1.0 / new[3]
+        f_old = last.new[3]
+        duration = 2.0 / (f_old + new[3])
+        self._segments.append(_Segment(float(t), TWO_PI * k, last.new.copy(), new, duration))
+        self._starts.append(float(t))
+        return duration
+
+    def _segment(self, t: float) -> _Segment:
+        i = bisect.bisect_right(self._starts, t) - 1
+        return self._segments[max(i, 0)]
+
+    def _state(self, t: float) -> tuple[float, float, float, np.ndarray, np.ndarray, np.ndarray]:
+        """psi, dpsi/dt, d2psi/dt2 and the input vector u with du/dt, d2u/dt2 at time t."""
+        seg = self._segment(t)
+        dt = t - seg.t_start
+        T = seg.duration
+        f0, f1 = seg.old[3], seg.new[3]
+        if dt < T:
+            tau = dt / T
+            s, ds, dds = _smoothstep(tau)
+            du = seg.new - seg.old
+            u = seg.old + du * s
+            ud = du * ds / T
+            udd = du * dds / (T * T)
+            psi = seg.psi_start + TWO_PI * T * (f0 * tau + (f1 - f0) * _smoothstep_integral(tau))
+            psid = TWO_PI * u[3]
+            psidd = TWO_PI * ud[3]
+        else:
+            u, ud, udd = seg.new, np.zeros(4), np.zeros(4)
+            psi = seg.psi_start + TWO_PI * (1.0 + f1 * (dt - T))
+            psid, psidd = TWO_PI * f1, 0.0
+        return psi, psid, psidd, u, ud, udd
+
+    def phase(self, t: float) -> float:
+        """Flapping phase psi(t), rad (2π per wingbeat)."""
+        return self._state(t)[0]
+
+    def inputs_at(self, t: float) -> np.ndarray:
+        """The blended input vector ``[phi0, dphi_amp, dalpha0, f]`` at time t."""
+        return self._state(t)[3].copy()
+
+    def joint_states(self, t: float) -> dict[str, JointState]:
+        psi, psid, psidd, u, ud, udd = self._state(t)
+        kin = self.kinematics
+        out: dict[str, JointState] = {}
+        # d/dt of g(psi(t)) = g' psid; d2/dt2 = g'' psid^2 + g' psidd
+        osc = {}
+        for name, series in (("sweep", kin.sweep), ("elevation", kin.elevation), ("rotation", kin.rotation)):
+            g0 = series.oscillation(psi, 0)
+            g1 = series.oscillation(psi, 1)
+            g2 = series.oscillation(psi, 2)
+            osc[name] = (series.mean, g0, g1 * psid, g2 * psid * psid + g1 * psidd)
+        pp = self._phi_pp if self._phi_pp > 0 else 1.0
+        for side, sigma in (("left", -1.0), ("right", 1.0)):
+            m, g, gd, gdd = osc["sweep"]
+            scale = 1.0 + sigma * u[1] / (2.0 * pp)
+            scaled = sigma * ud[1] / (2.0 * pp)
+            scaledd = sigma * udd[1] / (2.0 * pp)
+            sw = (
+                m + u[0] + scale * g,
+                ud[0] + scaled * g + scale * gd,
+                udd[0] + scaledd * g + 2 * scaled * gd + scale * gdd,
+            )
+            me, ge, ged, gedd = osc["elevation"]
+            el = (me + ge, ged, gedd)
+            mr, gr, grd, grdd = osc["rotation"]
+            half = 0.5 * sigma
+            ro = (mr + half * u[2] + gr, half * ud[2] + grd, half * udd[2] + grdd)
+            out[side] = JointState(
+                np.array([sw[0], el[0], ro[0]]), np.array([sw[1], el[1], ro[1]]), np.array([sw[2], el[2], ro[2]])
+            )
+        return out
+
+
+__all__ = ["FourierSeries", "WingKinematics", "KinematicInputs", "JointState", "FlappingSchedule", "TWO_PI"]

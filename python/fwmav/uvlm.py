@@ -1,0 +1,174 @@
+"""Python face of the unsteady vortex-lattice core (``fwmav._core``).
+
+Build lifting surfaces from a planform, place several of them (a left wing and its mirror image), and march them
+in time with a prescribed rigid motion per surface per step, in a free stream or in still air::
+
+    from fwmav import uvlm
+    wing = uvlm.SurfaceMesh.elliptic(span=0.2, root_chord=0.05, n_chord=6, n_span=16)
+    sim = uvlm.Simulation([wing, wing], freestream_G=[-10.0, 0.0, 0.5], wake="prescribed")
+    loads = sim.step([uvlm.Motion.fixed(), uvlm.Motion.fixed(R_G_local=uvlm.MIRROR)], dt=1e-3)
+    loads.force_G        # (2, 3) N, per surface, in G
+
+Frames (docs/FRAMES.md): each mesh is given in its local frame (for a wing, the wing frame w: y_w root → tip,
+x_w toward the leading edge); a :class:`Motion` places that frame in the ground frame G. A mirrored right wing
+uses the same local mesh with the proper rotation :data:`MIRROR` (= diag(1, −1, −1)) composed after the left
+wing's pose (see :func:`mirror_motion`).
+
+Options are named values (``wake="free" | "prescribed"``, ``core="vatistas2" | "scully" | "rankine"``,
+``core_growth="lamb-oseen" | "constant"``, ``lev="off" | "polhamus"``); defaults are the Rust core's.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from fwmav import _core
+from fwmav.errors import invalid
+
+SurfaceMesh = _core.SurfaceMesh
+BodyMesh = _core.BodyMesh
+BodySolver = _core.BodySolver
+
+#: Reflection through the x–z plane of G, M = diag(1, −1, 1).
+REFLECT_Y = np.diag([1.0, -1.0, 1.0])
+#: Flip of the local z axis: the mirror image of a right-handed frame R is M R FLIP_Z (docs/FRAMES.md).
+FLIP_Z = np.diag([1.0, 1.0, -1.0])
+#: Orientation of the mirror image of a surface whose local frame coincides with G: M · FLIP_Z = diag(1, −1, −1).
+MIRROR = REFLECT_Y @ FLIP_Z
+
+
+def _vec3(name: str, v: object) -> np.ndarray:
+    a = np.asarray(v, dtype=float)
+    if a.shape != (3,):
+        raise invalid(name, a.shape, "a 3-vector")
+    return a
+
+
+@dataclass(frozen=True)
+class Motion:
+    """Pose and velocity of a surface's local frame in G at one instant: origin (m), rotation ``R_G_local``
+    (columns are the local axes in G), origin velocity (m/s) and angular velocity (rad/s)."""
+
+    origin_G: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    R_G_local: np.ndarray = field(default_factory=lambda: np.eye(3))
+    v_origin_G: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    omega_G: np.ndarray = field(default_factory=lambda: np.zeros(3))
+
+    @classmethod
+    def fixed(cls, origin_G: Sequence[float] = (0.0, 0.0, 0.0), R_G_local: np.ndarray | None = None) -> Motion:
+        """A surface at rest at ``origin_G`` with orientation ``R_G_local`` (identity by default)."""
+        return cls(np.asarray(origin_G, float), np.eye(3) if R_G_local is None else np.asarray(R_G_local, float))
+
+
+def mirror_motion(m: Motion) -> Motion:
+    """The motion of the mirror image (through the x–z plane of G) of a surface moving with ``m``.
+
+    Positions and velocities reflect (M p); the mirrored local frame is M R FLIP_Z so that it stays right-handed;
+    an angular velocity is a pseudo-vector, so it reflects as −M ω.
+    """
+    return Motion(
+        REFLECT_Y @ m.origin_G,
+        REFLECT_Y @ m.R_G_local @ FLIP_Z,
+        REFLECT_Y @ m.v_origin_G,
+        -(REFLECT_Y @ m.omega_G),
+    )
+
+
+@dataclass
+class StepLoads:
+    """Loads of one step at time ``time`` (s), per surface, in G: ``force_G`` and ``moment_G`` (pressure +
+    leading-edge suction, about the requested points), ``force_kj_G`` / ``moment_kj_G`` (unsteady Kutta–Joukowski,
+    an independent evaluation), ``suction_force_G`` (the leading-edge suction part)."""
+
+    time: float
+    step: int
+    force_G: np.ndarray
+    moment_G: np.ndarray
+    force_kj_G: np.ndarray
+    moment_kj_G: np.ndarray
+    suction_force_G: np.ndarray
+
+
+class Simulation:
+    """A time-marching UVLM simulation of several rigid surfaces (the aerodynamic state lives in Rust)."""
+
+    def __init__(
+        self,
+        surfaces: Sequence[SurfaceMesh],
+        *,
+        rho: float = 1.225,
+        freestream_G: Sequence[float] = (0.0, 0.0, 0.0),
+        wake: str = "free",
+        core: str = "vatistas2",
+        core_radius_m: float = 1e-3,
+        core_growth: str = "lamb-oseen",
+        eddy_viscosity_coefficient: float = 1.0,
+        kinematic_viscosity: float = 1.46e-5,
+        wake_max_rows: int | None = 240,
+        lev: str = "off",
+    ) -> None:
+        self.surfaces = list(surfaces)
+        self._solver = _core.UvlmSolver(
+            self.surfaces,
+            rho=rho,
+            freestream_g=_vec3("freestream_G", freestream_G),
+            wake=wake,
+            core=core,
+            core_radius_m=core_radius_m,
+            core_growth=core_growth,
+            eddy_viscosity_coefficient=eddy_viscosity_coefficient,
+            kinematic_viscosity=kinematic_viscosity,
+            wake_max_rows=wake_max_rows,
+            lev=lev,
+        )
+
+    @property
+    def time(self) -> float:
+        """Time of the next step (s)."""
+        return self._solver.time
+
+    @property
+    def solver(self) -> _core.UvlmSolver:
+        """The underlying extension object (accessors for circulations, pressures and wakes)."""
+        return self._solver
+
+    def step(self, motions: Sequence[Motion], dt: float, moment_points_G: np.ndarray | None = None) -> StepLoads:
+        """Advance one step: ``motions[k]`` is surface k at the current time, ``dt`` (s) the step to the next time;
+        moments about ``moment_points_G[k]`` (default: each surface's local origin)."""
+        n = len(self.surfaces)
+        if len(motions) != n:
+            raise invalid("motions", f"{len(motions)} motions", f"one per surface ({n})")
+        origins = np.ascontiguousarray([m.origin_G for m in motions], dtype=float)
+        rots = np.ascontiguousarray([m.R_G_local for m in motions], dtype=float)
+        vels = np.ascontiguousarray([m.v_origin_G for m in motions], dtype=float)
+        omegas = np.ascontiguousarray([m.omega_G for m in motions], dtype=float)
+        pts = origins if moment_points_G is None else np.ascontiguousarray(moment_points_G, dtype=float)
+        out = self._solver.step(origins, rots, vels, omegas, float(dt), pts)
+        return StepLoads(
+            out["time"],
+            out["step"],
+            out["force_g"],
+            out["moment_g"],
+            out["force_kj_g"],
+            out["moment_kj_g"],
+            out["suction_force_g"],
+        )
+
+    def reset(self) -> None:
+        """Forget the wakes and the history (the next step is step 0 at time 0)."""
+        self._solver.reset()
+
+    def pressure_jump(self, k: int) -> np.ndarray:
+        """Panel pressure jump Δp = p(−n) − p(+n) (Pa) of surface k at the last step, (n_chord, n_span)."""
+        return self._solver.pressure_jump(k)
+
+    def wake(self, k: int) -> tuple[np.ndarray, np.ndarray]:
+        """Wake of surface k as seen by the last solve: nodes (rows+1, n_span+1, 3) in G and ring circulations
+        (rows, n_span), newest first."""
+        return self._solver.wake_nodes_g(k), self._solver.wake_circulations(k)
+
+
+__all__ = ["SurfaceMesh", "BodyMesh", "BodySolver", "Motion", "mirror_motion", "MIRROR", "Simulation", "StepLoads"]

@@ -1,0 +1,183 @@
+"""The unsteady vortex-lattice model of the wings (Rust core) behind the aerodynamic-model interface.
+
+Each wing is a vortex-ring lattice of the vehicle's planform in its wing frame w (the right wing uses the same
+local mesh; its ``R_G_w`` from the flight-dynamics loop is already the mirrored right-handed frame, docs/FRAMES.md).
+Both wings are solved together every step, with their free wakes, in the air at rest or in a uniform wind: all of
+the vehicle's motion is kinematic, so hover is simply "the wings move, the air does not".
+
+Body: ``body="isolated"`` adds the standalone unsteady panel solution of the body (its added-mass and Munk loads,
+without interaction with the wings); ``body="off"`` leaves the body without aerodynamic loads.
+
+Time stepping: the loop calls :meth:`UVLMModel.step` once per step at t_n with ``dt = t_n − t_{n−1}``; the Rust
+solver computes the loads at t_n and then sheds and convects the wake over ``dt`` to the next step. With the fixed
+step of the loop the two agree; when the flapping frequency changes, the wake is convected with the previous
+step's length for one step (a relative timing error of the order of the frequency change per wingbeat).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from fwmav.aero.base import AeroLoads, AeroModel, BodyMotion, SurfaceMesh, WingMotion
+from fwmav.errors import invalid
+
+SIDES = ("left", "right")
+BODY_MODELS = ("off", "isolated")
+
+
+class UVLMModel(AeroModel):
+    """UVLM wings (+ optional panel body).
+
+    Options (all named values):
+
+    - ``n_chord``, ``n_span``: panels per wing (chordwise uniform, spanwise clustered at the tip).
+    - ``wake``: ``"free"`` (default) or ``"prescribed"``.
+    - ``wake_wingbeats``: wake rows older than this many wingbeats are dropped (bounded cost per step).
+    - ``core_radius_chords``: initial vortex-core radius of the wake as a fraction of the mean chord; the core grows
+      with wake age by laminar Lamb–Oseen diffusion (``core_growth``, ``eddy_viscosity_coefficient``).
+    - ``core``: ``"vatistas2"`` (default), ``"scully"`` or ``"rankine"``.
+    - ``lev``: ``"off"`` (plain potential-flow UVLM) or ``"polhamus"`` (leading-edge suction analogy).
+    - ``body``: ``"isolated"`` or ``"off"``.
+    """
+
+    name = "uvlm"
+
+    def __init__(
+        self,
+        *,
+        n_chord: int = 4,
+        n_span: int = 10,
+        wake: str = "free",
+        wake_wingbeats: float = 2.0,
+        core_radius_chords: float = 0.05,
+        core: str = "vatistas2",
+        core_growth: str = "lamb-oseen",
+        eddy_viscosity_coefficient: float = 1.0,
+        lev: str = "off",
+        body: str = "isolated",
+        body_panels: tuple[int, int] = (12, 12),
+    ) -> None:
+        if body not in BODY_MODELS:
+            raise invalid("body", body, f"one of {', '.join(BODY_MODELS)}")
+        if not (np.isfinite(wake_wingbeats) and wake_wingbeats > 0):
+            raise invalid("wake_wingbeats", wake_wingbeats, "a number of wingbeats > 0")
+        if not (np.isfinite(core_radius_chords) and core_radius_chords >= 0):
+            raise invalid("core_radius_chords", core_radius_chords, "a fraction of the mean chord >= 0")
+        self.options = dict(
+            n_chord=int(n_chord),
+            n_span=int(n_span),
+            wake=wake,
+            wake_wingbeats=float(wake_wingbeats),
+            core_radius_chords=float(core_radius_chords),
+            core=core,
+            core_growth=core_growth,
+            eddy_viscosity_coefficient=float(eddy_viscosity_coefficient),
+            lev=lev,
+            body=body,
+            body_panels=tuple(int(n) for n in body_panels),
+        )
+        self._sim = None
+        self._body_solver = None
+        self._mesh = None
+
+    def reset(self, vehicle: Any, *, t0: float = 0.0, wind_G: np.ndarray | None = None) -> None:
+        from fwmav import uvlm
+
+        o = self.options
+        self.vehicle = vehicle
+        self.wind_G = np.zeros(3) if wind_G is None else np.asarray(wind_G, dtype=float)
+        pf = vehicle.planform
+        self._mesh = uvlm.SurfaceMesh.from_edges(
+            np.ascontiguousarray(pf.r_hat * pf.span),
+            np.ascontiguousarray(pf.x_le),
+            np.ascontiguousarray(pf.x_te),
+            o["n_chord"],
+            o["n_span"],
+            chord_spacing="uniform",
+            span_spacing="cosine",
+        )
+        self._rows_per_wingbeat = None
+        self._t0 = t0
+        self._sim = None
+        self._body_solver = None
+        if o["body"] == "isolated":
+            b = vehicle.body
+            mesh = uvlm.BodyMesh.from_profile(
+                np.ascontiguousarray(b.profile_x[::-1]),
+                np.ascontiguousarray(b.profile_radius[::-1]),
+                o["body_panels"][1],
+            )
+            self._body_solver = uvlm.BodySolver(mesh, rho=vehicle.air_density, freestream_g=self.wind_G)
+            self._body_axis_b = np.array([0.0, 0.0, b.axis_z])
+
+    def _make_sim(self, dt: float) -> None:
+        from fwmav import uvlm
+
+        o = self.options
+        f = self.vehicle.kinematics.frequency
+        steps_per_wingbeat = max(1, round(1.0 / (f * dt)))
+        self._sim = uvlm.Simulation(
+            [self._mesh, self._mesh],
+            rho=self.vehicle.air_density,
+            freestream_G=self.wind_G,
+            wake=o["wake"],
+            core=o["core"],
+            core_radius_m=o["core_radius_chords"] * self.vehicle.planform.mean_chord,
+            core_growth=o["core_growth"],
+            eddy_viscosity_coefficient=o["eddy_viscosity_coefficient"],
+            wake_max_rows=max(1, round(o["wake_wingbeats"] * steps_per_wingbeat)),
+            lev=o["lev"],
+        )
+
+    def step(self, t: float, dt: float, body: BodyMotion, wings: dict[str, WingMotion]) -> AeroLoads:
+        from fwmav import uvlm
+
+        if self._mesh is None:
+            raise invalid("UVLMModel", "not reset", "reset(vehicle) before step()")
+        if self._sim is None:
+            self._make_sim(dt)
+        motions = [uvlm.Motion(wings[s].r_hinge_G, wings[s].R_G_w, wings[s].v_hinge_G, wings[s].omega_G) for s in SIDES]
+        hinges = np.array([wings[s].r_hinge_G for s in SIDES])
+        loads = self._sim.step(motions, dt, hinges)
+        force = {s: loads.force_G[i] for i, s in enumerate(SIDES)}
+        moment = {s: loads.moment_G[i] for i, s in enumerate(SIDES)}
+        force["body"], moment["body"] = np.zeros(3), np.zeros(3)
+        if self._body_solver is not None:
+            origin = body.r_G + body.R_G_b @ self._body_axis_b
+            v = body.v_G + np.cross(body.omega_G, origin - body.r_G)
+            r = self._body_solver.step(
+                t - self._t0, origin, np.ascontiguousarray(body.R_G_b), v, body.omega_G, body.r_G
+            )
+            force["body"], moment["body"] = r["force_g"], r["moment_g"]
+        extras = {
+            "kj_force_z_G": float(loads.force_kj_G[:, 2].sum()),
+            "wake_rows": float(self._sim.solver.n_wake_rows(0)),
+        }
+        return AeroLoads(force, moment, extras)
+
+    def surfaces(self, body: BodyMotion, wings: dict[str, WingMotion]) -> list[SurfaceMesh]:
+        """Wing surfaces with their pressure jump (Pa) and wake sheets with their ring circulation (m²/s), in G."""
+        if self._sim is None:
+            return super().surfaces(body, wings)
+        out = []
+        for k, s in enumerate(SIDES):
+            nodes = self._sim.solver.surface_nodes_g(k)
+            pts, quads = _grid_quads(nodes)
+            out.append(SurfaceMesh(f"wing_{s}", pts, quads, cell_data={"delta_p": self._sim.pressure_jump(k).ravel()}))
+            wn, wg = self._sim.wake(k)
+            if wn.shape[0] >= 2 and wg.size:
+                pts, quads = _grid_quads(wn[: wg.shape[0] + 1])
+                out.append(SurfaceMesh(f"wake_{s}", pts, quads, cell_data={"gamma": wg.ravel()}))
+        base = super().surfaces(body, wings)
+        out.extend(m for m in base if m.name == "body")
+        return out
+
+
+def _grid_quads(nodes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Points and quads of a structured (rows, cols, 3) grid."""
+    rows, cols, _ = nodes.shape
+    idx = np.arange(rows * cols).reshape(rows, cols)
+    quads = np.stack([idx[:-1, :-1], idx[:-1, 1:], idx[1:, 1:], idx[1:, :-1]], axis=-1).reshape(-1, 4)
+    return nodes.reshape(-1, 3), quads.astype(np.int64)

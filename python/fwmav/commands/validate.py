@@ -31,7 +31,7 @@ def run(args: argparse.Namespace) -> int:
     rows: list[dict[str, object]] = []
     all_passed = True
     if not args.json:
-        print(f"{'case':34s} {'quantity':34s} {'reference':>12s} {'computed':>12s} {'error':>10s} {'tol':>9s}  ok")
+        print(f"{'case':34s} {'quantity':52s} {'reference':>12s} {'computed':>12s} {'error':>10s} {'tol':>9s}  ok")
     for c in cases:
         r = validation.run(c, quick=args.quick)
         all_passed &= r.passed
@@ -56,7 +56,7 @@ def run(args: argparse.Namespace) -> int:
             if not args.json:
                 mark = "pass" if res.passed else "FAIL"
                 print(
-                    f"{res.case:34s} {res.quantity[:34]:34s} {res.reference:12.5g} {res.computed:12.5g} "
+                    f"{res.case:34s} {res.quantity[:52]:52s} {res.reference:12.5g} {res.computed:12.5g} "
                     f"{res.error:10.3g} {res.tolerance:9.3g}  {mark}"
                 )
         if not args.json:

@@ -1,0 +1,168 @@
+"""Typed surface of the Rust extension ``fwmav._core`` (kept true by ``tests/test_stub.py`` with mypy.stubtest)."""
+
+from typing import final
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+__all__ = ["__version__", "BodyMesh", "BodySolver", "SurfaceMesh", "UvlmSolver", "biot_savart_velocities"]
+
+_F64 = npt.NDArray[np.float64]
+
+def biot_savart_velocities(
+    points: _F64,
+    a: _F64,
+    b: _F64,
+    gamma: _F64,
+    core_radius: float,
+    core: str = "vatistas2",
+    threads: int | None = None,
+) -> _F64: ...
+
+@final
+class SurfaceMesh:
+    @staticmethod
+    def from_edges(
+        y: _F64,
+        x_le: _F64,
+        x_te: _F64,
+        n_chord: int,
+        n_span: int,
+        chord_spacing: str = "uniform",
+        span_spacing: str = "uniform",
+    ) -> SurfaceMesh: ...
+    @staticmethod
+    def from_chord(
+        y: _F64,
+        chord: _F64,
+        n_chord: int,
+        n_span: int,
+        x_ref_fraction: float = 0.25,
+        chord_spacing: str = "uniform",
+        span_spacing: str = "uniform",
+    ) -> SurfaceMesh: ...
+    @staticmethod
+    def rectangular(
+        span: float,
+        chord: float,
+        n_chord: int,
+        n_span: int,
+        chord_spacing: str = "uniform",
+        span_spacing: str = "uniform",
+    ) -> SurfaceMesh: ...
+    @staticmethod
+    def elliptic(
+        span: float,
+        root_chord: float,
+        n_chord: int,
+        n_span: int,
+        chord_spacing: str = "uniform",
+        span_spacing: str = "half-cosine-tip",
+        n_samples: int = 401,
+    ) -> SurfaceMesh: ...
+    @staticmethod
+    def from_nodes(nodes: _F64) -> SurfaceMesh: ...
+    @property
+    def n_chord(self) -> int: ...
+    @property
+    def n_span(self) -> int: ...
+    @property
+    def nodes(self) -> _F64: ...
+    @property
+    def collocation(self) -> _F64: ...
+    @property
+    def centres(self) -> _F64: ...
+    @property
+    def normals(self) -> _F64: ...
+    @property
+    def areas(self) -> _F64: ...
+    @property
+    def area(self) -> float: ...
+
+@final
+class UvlmSolver:
+    def __new__(
+        cls,
+        surfaces: list[SurfaceMesh],
+        rho: float = 1.225,
+        freestream_g: _F64 | None = None,
+        wake: str = "free",
+        core: str = "vatistas2",
+        core_radius_m: float = 1e-3,
+        core_growth: str = "lamb-oseen",
+        eddy_viscosity_coefficient: float = 1.0,
+        kinematic_viscosity: float = 1.46e-5,
+        bound_core_radius_m: float = 1e-7,
+        wake_max_rows: int | None = ...,
+        lev: str = "off",
+    ) -> UvlmSolver: ...
+    def step(
+        self,
+        origins_g: _F64,
+        rotations_g_local: _F64,
+        velocities_g: _F64,
+        omegas_g: _F64,
+        dt: float,
+        moment_points_g: _F64,
+    ) -> dict[str, _F64 | float | int]: ...
+    def reset(self) -> None: ...
+    def set_record_wake(self, on: bool) -> None: ...
+    @property
+    def time(self) -> float: ...
+    @property
+    def step_count(self) -> int: ...
+    @property
+    def n_surfaces(self) -> int: ...
+    def surface_nodes_g(self, k: int) -> _F64: ...
+    def panel_centres_g(self, k: int) -> _F64: ...
+    def panel_normals_g(self, k: int) -> _F64: ...
+    def circulations(self, k: int) -> _F64: ...
+    def pressure_jump(self, k: int) -> _F64: ...
+    def n_wake_rows(self, k: int) -> int: ...
+    def wake_nodes_g(self, k: int) -> _F64: ...
+    def wake_circulations(self, k: int) -> _F64: ...
+
+@final
+class BodyMesh:
+    @staticmethod
+    def sphere(radius: float, n_along: int, n_around: int) -> BodyMesh: ...
+    @staticmethod
+    def prolate_spheroid(a: float, b: float, n_along: int, n_around: int) -> BodyMesh: ...
+    @staticmethod
+    def hawkmoth_body(length: float, max_diameter: float, n_along: int, n_around: int) -> BodyMesh: ...
+    @staticmethod
+    def from_profile(x: _F64, radius: _F64, n_around: int) -> BodyMesh: ...
+    @staticmethod
+    def from_quads(nodes: _F64, quads: npt.NDArray[np.int64]) -> BodyMesh: ...
+    @property
+    def n_panels(self) -> int: ...
+    @property
+    def nodes(self) -> _F64: ...
+    @property
+    def quads(self) -> npt.NDArray[np.int64]: ...
+    @property
+    def centroids(self) -> _F64: ...
+    @property
+    def normals(self) -> _F64: ...
+    @property
+    def areas(self) -> _F64: ...
+    @property
+    def volume(self) -> float: ...
+    @property
+    def wetted_area(self) -> float: ...
+
+@final
+class BodySolver:
+    def __new__(
+        cls, mesh: BodyMesh, rho: float = 1.225, freestream_g: _F64 | None = None, far_field_ratio: float = 10.0
+    ) -> BodySolver: ...
+    def step(
+        self,
+        t: float,
+        origin_g: _F64,
+        r_g_body: _F64,
+        v_origin_g: _F64,
+        omega_g: _F64,
+        moment_point_g: _F64 | None = None,
+    ) -> dict[str, _F64]: ...

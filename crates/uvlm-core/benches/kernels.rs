@@ -1,9 +1,135 @@
-//! Criterion benches of the aerodynamic core (filled in with the kernels).
-use criterion::{criterion_group, criterion_main, Criterion};
+//! Criterion benches of the aerodynamic core: the Biot–Savart kernel, influence assembly plus LU (the first step of
+//! a wing pair, which has no wake), and one full step of a flapping wing pair with a bounded free wake.
+//!
+//! Run with `cargo bench -p uvlm-core`. Sizes are those of the default hawkmoth model (two wings of 4 × 10 panels)
+//! and a larger mesh; the end-to-end comparison with the C reference and numpy lives in `benchmarks/run.py`.
 
-fn placeholder(c: &mut Criterion) {
-    c.bench_function("noop", |b| b.iter(|| std::hint::black_box(1.0f64).sqrt()));
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use std::hint::black_box;
+use uvlm_core::biot_savart::{induced_velocities, Segments, VortexCore};
+use uvlm_core::geometry::{Mat3, RigidMotion, Vec3};
+use uvlm_core::lattice::{Planform, Spacing, SurfaceMesh};
+use uvlm_core::solver::{SolverOptions, UvlmSolver};
+
+/// Deterministic pseudo-random numbers in [0, 1) (a 64-bit LCG; no dependency needed for a bench).
+struct Lcg(u64);
+impl Lcg {
+    fn next(&mut self) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
 }
 
-criterion_group!(benches, placeholder);
+fn random_problem(n_points: usize, n_segments: usize) -> (Vec<Vec3>, Segments) {
+    let mut rng = Lcg(1);
+    let points = (0..n_points)
+        .map(|_| Vec3::new(rng.next(), rng.next(), rng.next()))
+        .collect();
+    let mut segs = Segments::with_capacity(n_segments);
+    for _ in 0..n_segments {
+        let a = Vec3::new(rng.next(), rng.next(), rng.next());
+        segs.push(&a, &(a + Vec3::new(0.01, 0.02, -0.01)), 1.0, 1e-10);
+    }
+    (points, segs)
+}
+
+fn bench_kernel(c: &mut Criterion) {
+    let mut group = c.benchmark_group("biot_savart");
+    for &(np, ns) in &[(1000usize, 2000usize), (4000, 8000)] {
+        let (points, segs) = random_problem(np, ns);
+        group.throughput(Throughput::Elements((np * ns) as u64));
+        group.bench_with_input(BenchmarkId::new("vatistas2", format!("{np}x{ns}")), &(), |b, _| {
+            b.iter(|| black_box(induced_velocities(VortexCore::Vatistas2, &segs, &points)))
+        });
+    }
+    group.finish();
+}
+
+fn wing(n_chord: usize, n_span: usize) -> SurfaceMesh {
+    Planform::rectangular(0.0485, 0.0184)
+        .and_then(|p| p.mesh(n_chord, n_span, Spacing::Uniform, Spacing::Cosine))
+        .expect("valid bench mesh")
+}
+
+fn rz(a: f64) -> Mat3 {
+    let (s, c) = a.sin_cos();
+    Mat3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
+}
+
+/// A left wing sweeping about z_G through ±1 rad at 26 Hz and its mirror image.
+fn flapping_motions(t: f64) -> [RigidMotion; 2] {
+    let w = 2.0 * std::f64::consts::PI * 26.0;
+    let (phi, phid) = ((w * t).cos(), -w * (w * t).sin());
+    let pitch = Mat3::new(0.8, 0.0, 0.6, 0.0, 1.0, 0.0, -0.6, 0.0, 0.8);
+    let left = RigidMotion {
+        origin_g: Vec3::new(0.0, 0.005, 0.0),
+        r_g_local: rz(phi) * pitch,
+        v_origin_g: Vec3::zeros(),
+        omega_g: Vec3::new(0.0, 0.0, phid),
+    };
+    let m = Mat3::from_diagonal(&Vec3::new(1.0, -1.0, 1.0));
+    let flip = Mat3::from_diagonal(&Vec3::new(1.0, 1.0, -1.0));
+    let right = RigidMotion {
+        origin_g: m * left.origin_g,
+        r_g_local: m * left.r_g_local * flip,
+        v_origin_g: Vec3::zeros(),
+        omega_g: -(m * left.omega_g),
+    };
+    [left, right]
+}
+
+fn bench_assembly_lu(c: &mut Criterion) {
+    let mut group = c.benchmark_group("assembly_lu");
+    for &(nc, ns) in &[(4usize, 10usize), (8, 20)] {
+        let surfaces = vec![wing(nc, ns), wing(nc, ns)];
+        let options = SolverOptions::default();
+        let motions = flapping_motions(0.01);
+        let points = [Vec3::zeros(); 2];
+        group.bench_function(format!("{}_panels", 2 * nc * ns), |b| {
+            b.iter_batched(
+                || UvlmSolver::new(surfaces.clone(), options.clone()).expect("valid solver"),
+                |mut s| black_box(s.step(&motions, 1e-3, &points).expect("step")),
+                criterion::BatchSize::SmallInput,
+            )
+        });
+    }
+    group.finish();
+}
+
+fn bench_full_step(c: &mut Criterion) {
+    let mut group = c.benchmark_group("full_step");
+    group.sample_size(20);
+    let steps_per_wingbeat = 40usize;
+    let dt = 1.0 / (26.0 * steps_per_wingbeat as f64);
+    let options = SolverOptions {
+        wake_max_rows: Some(2 * steps_per_wingbeat),
+        core_radius_m: 0.1 * 0.0184,
+        ..Default::default()
+    };
+    let mut solver = UvlmSolver::new(vec![wing(4, 10), wing(4, 10)], options).expect("valid solver");
+    let points = [Vec3::zeros(); 2];
+    // Fill the bounded wake first, so that the bench measures the steady per-step cost.
+    let mut n = 0usize;
+    while n < 3 * steps_per_wingbeat {
+        solver
+            .step(&flapping_motions(n as f64 * dt), dt, &points)
+            .expect("warm-up step");
+        n += 1;
+    }
+    group.bench_function("wing_pair_4x10_wake_2_wingbeats", |b| {
+        b.iter(|| {
+            let loads = solver
+                .step(&flapping_motions(n as f64 * dt), dt, &points)
+                .expect("step");
+            n += 1;
+            black_box(loads)
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench_kernel, bench_assembly_lu, bench_full_step);
 criterion_main!(benches);

@@ -19,12 +19,24 @@ for which the wingbeat-averaged applied force and moment vanish (Eqs. 7-8) while
    Convergence: every component of ``F̄/(m g)`` below ``force_tol`` (default 1e-3) and of ``M̄/(m g c̄)`` below
    ``moment_tol`` (default 1e-3). On failure the result names the criterion that did not converge.
 
-2. **Periodic initial state** (free flight). With the trimmed kinematics, the initial body velocity, pitch rate
-   and pitch at the start of a wingbeat are chosen so that the free flight has the averages of Eq. 9 over its
-   first wingbeat: ``ū_G = U, w̄_G = 0, q̄ = 0, θ̄ = θ_trim`` (lateral states zero by symmetry). The first guess
-   integrates the tethered run's oscillating load once (body acceleration ≈ applied load / system mass and
-   inertia), then a Newton shooting on one-wingbeat free-flight runs refines it (``periodic='shooting'``).
-   The result reports the periodicity defect ``x(T) - x(0)``.
+2. **Periodic free flight** (``periodic='free-flight'``, the quasi-steady default). The body of a free-flying
+   hawkmoth recoils: the wings carry 5 % of the mass and sweep ±58°, so the body oscillates by about ±0.1 m/s and
+   ±3° within a wingbeat, which lowers the wings' airspeed; with the tethered-stage kinematics the free flight
+   loses about 14 % of its averaged lift (quasi-steady hover: ``F̄_z = -0.14 m g``) and sinks. So the second stage
+   solves the free flight itself, over the kinematic free parameters (all but ``body_pitch``) and the initial
+   state ``z = [u0, w0, q0, θ0]`` at the start of a wingbeat, for the residuals of one free wingbeat:
+
+       [F̄_x/(m g), F̄_z/(m g), M̄_y/(m g c̄)] from the momentum balance F̄ = ΔP/T, M̄ = ΔH_c/T  (Eqs. 7-8)
+       [ū_G - U, w̄_G, q̄/10]                                                                      (Eq. 9)
+
+   (``θ̄`` is then the trimmed body pitch; with ``body_pitch`` not free, ``θ̄ - θ`` is a residual too). Zero
+   momentum change over a wingbeat with these averages is periodicity: the reported defect ``x(T) - x(0)`` is of
+   the order of the tolerance. The first guess of ``z`` integrates the tethered run's oscillating load once and
+   twice (:func:`periodic_estimate`). ``periodic='shooting'`` keeps the tethered kinematics and solves for the
+   initial state only (the flight then sinks at the lift deficit); ``'estimate'`` stops at the first guess (the
+   UVLM default: a free UVLM run starts without a wake, so its first wingbeat is not periodic).
+   :attr:`TrimResult.tethered` keeps the stage-1 trim (parameters, pitch, power, residuals) and
+   :attr:`TrimResult.tethered_vehicle` its kinematics: the equilibrium of the wingbeat-averaged model.
 
 Tethered runs last ``wingbeats_per_run`` wingbeats (model dependent default: the quasi-steady model is stateless,
 so 2 suffice and the second repeats the first; the UVLM wake needs more). The averaged loads of consecutive
@@ -78,23 +90,48 @@ PARAMETERS: dict[str, Parameter] = {
     for p in (
         Parameter("frequency", "Hz", "Hz", 1.0, 0.1, 4.0, "flapping frequency f"),
         Parameter(
-            "sweep_bias", "rad", "deg", _DEG, math.radians(0.5), math.radians(10.0),
+            "sweep_bias",
+            "rad",
+            "deg",
+            _DEG,
+            math.radians(0.5),
+            math.radians(10.0),
             "mean sweep angle φ0 = a0/2 of the sweep series (positive toward the tail)",
         ),
         Parameter(
-            "mean_rotation", "rad", "deg", _DEG, math.radians(0.5), math.radians(10.0),
+            "mean_rotation",
+            "rad",
+            "deg",
+            _DEG,
+            math.radians(0.5),
+            math.radians(10.0),
             "mean rotation angle α0 = a0/2 of the rotation series (both wings)",
         ),
         Parameter(
-            "elevation_bias", "rad", "deg", _DEG, math.radians(0.5), math.radians(10.0),
+            "elevation_bias",
+            "rad",
+            "deg",
+            _DEG,
+            math.radians(0.5),
+            math.radians(10.0),
             "mean elevation angle = a0/2 of the elevation series",
         ),
         Parameter(
-            "stroke_amplitude", "rad", "deg", _DEG, math.radians(0.5), math.radians(15.0),
+            "stroke_amplitude",
+            "rad",
+            "deg",
+            _DEG,
+            math.radians(0.5),
+            math.radians(15.0),
             "peak-to-peak sweep (the sweep harmonics are scaled)",
         ),
         Parameter(
-            "body_pitch", "rad", "deg", _DEG, math.radians(0.5), math.radians(15.0),
+            "body_pitch",
+            "rad",
+            "deg",
+            _DEG,
+            math.radians(0.5),
+            math.radians(15.0),
             "body pitch θ, positive nose-up",
         ),
     )
@@ -189,27 +226,42 @@ def apply_parameters(vehicle: Any, pitch: float, values: dict[str, float]) -> tu
 class TrimSettings:
     """Options of the trim search; every field has a default and a description (``TrimSettings.describe()``)."""
 
-    steps_per_wingbeat: int = field(default=40, metadata={"doc": "time steps per wingbeat of every run"})
+    steps_per_wingbeat: int = field(
+        default=60,
+        metadata={
+            "doc": "time steps per wingbeat of every run (a free run started on the periodic orbit departs "
+            "from it by an O(dt²) start-up error of simulate: 0.1 % m g c̄ in M_y at 60, 0.9 % at 24)"
+        },
+    )
     wingbeats_per_run: int | None = field(
         default=None,
-        metadata={"doc": "tethered wingbeats per run; averages are taken over the last (default by model: "
-                  "quasi-steady 2, uvlm 4)"},
+        metadata={
+            "doc": "tethered wingbeats per run; averages are taken over the last (default by model: "
+            "quasi-steady 2, uvlm 4)"
+        },
     )
     force_tol: float = field(default=1e-3, metadata={"doc": "|F̄_i| / (m g) below this for every component"})
     moment_tol: float = field(default=1e-3, metadata={"doc": "|M̄_i| / (m g c̄) below this for every component"})
     max_iterations: int = field(default=25, metadata={"doc": "Newton iterations before giving up"})
     jacobian: str = field(
         default="broyden",
-        metadata={"doc": "'broyden' (finite differences once, rank-one updates, refreshed when the line search "
-                  "fails) or 'finite-difference' (fresh finite differences every iteration)"},
+        metadata={
+            "doc": "'broyden' (finite differences once, rank-one updates, refreshed when the line search "
+            "fails) or 'finite-difference' (fresh finite differences every iteration)"
+        },
     )
-    periodic: str = field(
-        default="shooting",
-        metadata={"doc": "periodic initial state: 'shooting' (Newton on one-wingbeat free flights), 'estimate' "
-                  "(first-order integration of the tethered load only) or 'none'"},
+    periodic: str | None = field(
+        default=None,
+        metadata={
+            "doc": "stage 2: 'free-flight' (Newton on one-wingbeat free flights over the kinematic free "
+            "parameters and the initial state: the free-flying vehicle's trim), 'shooting' (initial state "
+            "only, tethered kinematics kept), 'estimate' (first-order integration of the tethered load) or "
+            "'none'; default by model: quasi-steady 'free-flight', uvlm 'estimate' (a free UVLM run starts "
+            "with no wake, so its first wingbeat is not periodic)"
+        },
     )
     periodic_tol: float = field(
-        default=1e-3, metadata={"doc": "shooting: |ū - U|, |w̄| (m/s), |q̄| (rad/s / 10) and |θ̄ - θ| (rad) below this"}
+        default=1e-3, metadata={"doc": "stage 2: |ū - U|, |w̄| (m/s), |q̄|/10 (rad/s) and |θ̄ - θ| (rad) below this"}
     )
     model_options: dict[str, Any] = field(default_factory=dict, metadata={"doc": "options of the aerodynamic model"})
 
@@ -228,18 +280,24 @@ class TrimSettings:
             raise invalid("max_iterations", self.max_iterations, "an integer >= 1")
         if self.jacobian not in ("broyden", "finite-difference"):
             raise invalid("jacobian", self.jacobian, "'broyden' or 'finite-difference'")
-        if self.periodic not in ("shooting", "estimate", "none"):
-            raise invalid("periodic", self.periodic, "'shooting', 'estimate' or 'none'")
+        if self.periodic not in (None, "free-flight", "shooting", "estimate", "none"):
+            raise invalid("periodic", self.periodic, "'free-flight', 'shooting', 'estimate' or 'none'")
 
     @classmethod
     def describe(cls) -> str:
-        from dataclasses import fields
+        """One line per option: name, default, description."""
+        from dataclasses import MISSING, fields
 
         rows = []
         for f in fields(cls):
-            default = f.default if f.default_factory is field().default_factory else f.default_factory()  # type: ignore[misc]
+            default = f.default_factory() if f.default_factory is not MISSING else f.default
             rows.append(f"{f.name:20s} {default!r:>12}  {f.metadata.get('doc', '')}")
         return "\n".join(rows)
+
+    def periodic_for(self, model: str) -> str:
+        if self.periodic is not None:
+            return self.periodic
+        return "free-flight" if model == "quasi-steady" else "estimate"
 
     def runs_for(self, model: str) -> int:
         if self.wingbeats_per_run is not None:
@@ -278,11 +336,13 @@ def tethered_loads(
     roll: float = 0.0,
     v_b: np.ndarray | None = None,
     keep_history: bool = False,
+    inputs: Any = None,
 ) -> TetheredLoads:
     """One tethered run: body at constant velocity and attitude (``roll``, ``pitch``, rad).
 
     The velocity is ``(speed, 0, 0)`` in G, or ``R_G_b @ v_b`` when body-axis components ``v_b`` are given.
-    ``model``: a model name or an :class:`fwmav.aero.base.AeroModel` instance."""
+    ``model``: a model name or an :class:`fwmav.aero.base.AeroModel` instance. ``inputs``: control inputs
+    (:class:`fwmav.kinematics.KinematicInputs`) held from t = 0."""
     from fwmav.frames import R_G_b_from_euler
     from fwmav.simulate import State, simulate
 
@@ -291,14 +351,21 @@ def tethered_loads(
     state = State(np.zeros(3), R, v_G, np.zeros(3))
     opts = model_options if isinstance(model, str) else None
     h = simulate(
-        vehicle, model, state, wingbeats=int(wingbeats), steps_per_wingbeat=int(steps_per_wingbeat),
-        mode="tethered", model_options=opts or None,
+        vehicle,
+        model,
+        state,
+        wingbeats=int(wingbeats),
+        steps_per_wingbeat=int(steps_per_wingbeat),
+        mode="tethered",
+        model_options=opts or None,
+        inputs=inputs,
     )
     F = -np.asarray(h["wb_external_force_G"])
     M = -np.asarray(h["wb_external_moment_G"])
     per = np.concatenate([F, M], axis=1)
-    return TetheredLoads(F[-1].copy(), M[-1].copy(), per, float(h["wb_power_positive"][-1]), int(wingbeats),
-                         h if keep_history else None)
+    return TetheredLoads(
+        F[-1].copy(), M[-1].copy(), per, float(h["wb_power_positive"][-1]), int(wingbeats), h if keep_history else None
+    )
 
 
 # --- result -----------------------------------------------------------------------------------------------------
@@ -315,9 +382,13 @@ class TrimIteration:
     jacobian: str
     runs: int
     wingbeats: int
+    stage: str = "tethered"
+    state: list[float] | None = None
 
     def as_dict(self) -> dict[str, Any]:
         return {
+            "stage": self.stage,
+            "state_u0_w0_q0_theta0": self.state,
             "iteration": self.iteration,
             "values": {k: _display(k, v) for k, v in self.values.items()},
             "values_units": {k: PARAMETERS[k].display_unit for k in self.values},
@@ -377,10 +448,25 @@ class TrimResult:
     settings: TrimSettings
     force_tol: float = 1e-3
     moment_tol: float = 1e-3
+    stage: str = "tethered"
+    tethered: dict[str, Any] = field(default_factory=dict)
+    tethered_vehicle: Any = None
+    seed_wingbeats: int = 0
+
+    def __post_init__(self) -> None:
+        if self.tethered_vehicle is None:
+            self.tethered_vehicle = self.vehicle
+        if not self.tethered:
+            self.tethered = {"body_pitch_rad": self.body_pitch_rad, "parameters": dict(self.parameters)}
 
     @property
     def body_pitch_deg(self) -> float:
         return math.degrees(self.body_pitch_rad)
+
+    @property
+    def tethered_pitch_rad(self) -> float:
+        """Body pitch of the tethered-stage trim (rad): the equilibrium of the wingbeat-averaged model."""
+        return float(self.tethered.get("body_pitch_rad", self.body_pitch_rad))
 
     @property
     def weight(self) -> float:
@@ -394,14 +480,13 @@ class TrimResult:
     # --- output -------------------------------------------------------------------------------------------------
     def summary(self) -> dict[str, Any]:
         """JSON-ready summary (the ``fwmav trim --json`` object)."""
-        free_disp = {
-            f"{n}_{PARAMETERS[n].display_unit.lower()}": _display(n, self.parameters[n]) for n in self.free
-        }
+        free_disp = {f"{n}_{PARAMETERS[n].display_unit.lower()}": _display(n, self.parameters[n]) for n in self.free}
         out: dict[str, Any] = {
             "converged": self.converged,
             "failure": self.failure,
             "speed_m_s": self.speed_m_s,
             "model": self.model,
+            "stage": self.stage,
             "frequency_hz": self.frequency_hz,
             "body_pitch_deg": self.body_pitch_deg,
             "power_w": self.power_w,
@@ -413,21 +498,42 @@ class TrimResult:
             "free": list(self.free),
             "free_parameters": free_disp,
             **free_disp,
-            "parameters": {f"{n}_{PARAMETERS[n].display_unit.lower()}": _display(n, v)
-                           for n, v in self.parameters.items()},
-            "iterations": len(self.iterations) - 1,
+            "parameters": {
+                f"{n}_{PARAMETERS[n].display_unit.lower()}": _display(n, v) for n, v in self.parameters.items()
+            },
+            "tethered": {
+                "frequency_hz": self.tethered.get("frequency_hz"),
+                "body_pitch_deg": math.degrees(self.tethered_pitch_rad),
+                "power_w": self.tethered.get("power_w"),
+                "force_residual_over_weight": self.tethered.get("force_residual_over_weight"),
+                "moment_residual_nondim": self.tethered.get("moment_residual_nondim"),
+                **{
+                    f"{n}_{PARAMETERS[n].display_unit.lower()}": _display(n, self.tethered["parameters"][n])
+                    for n in self.free
+                    if n in self.tethered.get("parameters", {})
+                },
+            },
+            "iterations": len(self.iterations),
             "runs": self.runs,
             "wingbeats_simulated": self.wingbeats_simulated,
+            "seed_wingbeats": self.seed_wingbeats,
             "wall_time_s": self.wall_time_s,
         }
         return out
 
     def to_dict(self) -> dict[str, Any]:
         """Everything needed to rebuild the result (:meth:`load`): summary, history, kinematics, state."""
-        k = self.vehicle.kinematics
 
         def series(s: FourierSeries) -> dict[str, Any]:
             return {"a0": s.a0, "a": list(s.a), "b": list(s.b)}
+
+        def kin(k: WingKinematics) -> dict[str, Any]:
+            return {
+                "frequency": k.frequency,
+                "sweep": series(k.sweep),
+                "elevation": series(k.elevation),
+                "rotation": series(k.rotation),
+            }
 
         st = self.initial_state
         return {
@@ -446,16 +552,17 @@ class TrimResult:
             "periodic": _jsonable(self.periodic),
             "vehicle_name": self.vehicle.name,
             "vehicle_source": self.vehicle.source,
-            "kinematics_rad": {
-                "frequency": k.frequency,
-                "sweep": series(k.sweep),
-                "elevation": series(k.elevation),
-                "rotation": series(k.rotation),
-            },
+            "kinematics_rad": kin(self.vehicle.kinematics),
+            "tethered_kinematics_rad": kin(self.tethered_vehicle.kinematics),
+            "tethered_full": _jsonable(self.tethered),
             "initial_state": None
             if st is None
-            else {"r_G": st.r_G.tolist(), "R_G_b": st.R_G_b.tolist(), "v_G": st.v_G.tolist(),
-                  "omega_b": st.omega_b.tolist()},
+            else {
+                "r_G": st.r_G.tolist(),
+                "R_G_b": st.R_G_b.tolist(),
+                "v_G": st.v_G.tolist(),
+                "omega_b": st.omega_b.tolist(),
+            },
             "settings": {k2: v for k2, v in self.settings.__dict__.items()},
         }
 
@@ -485,41 +592,74 @@ class TrimResult:
         if vehicle is None:
             src = d.get("vehicle_source") or ""
             vehicle = hawkmoth() if src in ("", "fwmav/data/hawkmoth.toml") else load_vehicle(src)
-        kd = d["kinematics_rad"]
 
         def series(s: dict[str, Any]) -> FourierSeries:
             return FourierSeries(s["a0"], tuple(s["a"]), tuple(s["b"]))
 
-        kin = WingKinematics(kd["frequency"], series(kd["sweep"]), series(kd["elevation"]), series(kd["rotation"]))
-        veh = vehicle.with_(kinematics=kin)
+        def kin(kd: dict[str, Any]) -> WingKinematics:
+            return WingKinematics(kd["frequency"], series(kd["sweep"]), series(kd["elevation"]), series(kd["rotation"]))
+
+        veh = vehicle.with_(kinematics=kin(d["kinematics_rad"]))
+        veh_t = vehicle.with_(kinematics=kin(d.get("tethered_kinematics_rad", d["kinematics_rad"])))
         st = d.get("initial_state")
-        state = None if st is None else State(np.array(st["r_G"]), np.array(st["R_G_b"]), np.array(st["v_G"]),
-                                              np.array(st["omega_b"]))
+        state = (
+            None
+            if st is None
+            else State(np.array(st["r_G"]), np.array(st["R_G_b"]), np.array(st["v_G"]), np.array(st["omega_b"]))
+        )
         iters = [
             TrimIteration(
                 h["iteration"],
                 {k: v / PARAMETERS[k].display_factor for k, v in h["values"].items()},
-                h["residuals"], h["step_length"], h["jacobian"], h["runs"], h["wingbeats"],
+                h["residuals"],
+                h["step_length"],
+                h["jacobian"],
+                h["runs"],
+                h["wingbeats"],
+                h.get("stage", "tethered"),
+                h.get("state_u0_w0_q0_theta0"),
             )
             for h in d["history"]
         ]
         settings = TrimSettings(**d.get("settings", {}))
         return cls(
-            converged=d["converged"], failure=d["failure"], speed_m_s=d["speed_m_s"], model=d["model"],
-            free=tuple(d["free"]), parameters=d["parameters_si"], frequency_hz=d["frequency_hz"],
-            body_pitch_rad=d["body_pitch_rad"], power_w=d["power_w"], force_G=np.array(d["force_G_N"]),
-            moment_G=np.array(d["moment_G_Nm"]), force_residual_over_weight=d["force_residual_over_weight"],
-            moment_residual_nondim=d["moment_residual_nondim"], lateral_residual=d["lateral_residual"],
-            iterations=iters, fd_steps=d["fd_steps_si"], jacobian=np.array(d["jacobian_si"]),
-            wingbeats_simulated=d["wingbeats_simulated"], runs=d["runs"], wall_time_s=d["wall_time_s"],
-            settling=np.array(d["settling"]), vehicle=veh, initial_state=state, periodic=d.get("periodic", {}),
-            settings=settings, force_tol=d.get("force_tol", 1e-3), moment_tol=d.get("moment_tol", 1e-3),
+            converged=d["converged"],
+            failure=d["failure"],
+            speed_m_s=d["speed_m_s"],
+            model=d["model"],
+            free=tuple(d["free"]),
+            parameters=d["parameters_si"],
+            frequency_hz=d["frequency_hz"],
+            body_pitch_rad=d["body_pitch_rad"],
+            power_w=d["power_w"],
+            force_G=np.array(d["force_G_N"]),
+            moment_G=np.array(d["moment_G_Nm"]),
+            force_residual_over_weight=d["force_residual_over_weight"],
+            moment_residual_nondim=d["moment_residual_nondim"],
+            lateral_residual=d["lateral_residual"],
+            iterations=iters,
+            fd_steps=d["fd_steps_si"],
+            jacobian=np.array(d["jacobian_si"]),
+            wingbeats_simulated=d["wingbeats_simulated"],
+            runs=d["runs"],
+            wall_time_s=d["wall_time_s"],
+            settling=np.array(d["settling"]),
+            vehicle=veh,
+            initial_state=state,
+            periodic=d.get("periodic", {}),
+            settings=settings,
+            force_tol=d.get("force_tol", 1e-3),
+            moment_tol=d.get("moment_tol", 1e-3),
+            stage=d.get("stage", "tethered"),
+            tethered=d.get("tethered_full", {}),
+            tethered_vehicle=veh_t,
+            seed_wingbeats=d.get("seed_wingbeats", 0),
         )
 
     def report(self) -> str:
         """A human-readable table of the trim."""
         lines = [
-            f"trim at {self.speed_m_s:g} m/s ({self.model}): "
+            f"trim at {self.speed_m_s:g} m/s ({self.model}, {self.stage} trim): "
             + ("CONVERGED" if self.converged else f"NOT CONVERGED: {self.failure}"),
             f"  frequency          {self.frequency_hz:10.4f} Hz",
             f"  body pitch         {self.body_pitch_deg:10.4f} deg",
@@ -534,9 +674,18 @@ class TrimResult:
             f"  |F|/(m g) max      {self.force_residual_over_weight:10.2e}   (tol {self.force_tol:g})",
             f"  |M|/(m g c) max    {self.moment_residual_nondim:10.2e}   (tol {self.moment_tol:g})",
             f"  lateral (symmetry) {self.lateral_residual:10.2e}",
-            f"  iterations {len(self.iterations) - 1}, runs {self.runs}, wingbeats {self.wingbeats_simulated}, "
+            f"  Newton iterates {len(self.iterations)}, runs {self.runs}, wingbeats {self.wingbeats_simulated}, "
             f"wall time {self.wall_time_s:.2f} s",
         ]
+        if self.stage != "tethered" and self.tethered.get("parameters"):
+            tp = self.tethered["parameters"]
+            lines.append(
+                "  tethered-stage trim (body at constant velocity and attitude): "
+                + ", ".join(f"{n} {_display(n, tp[n]):.4f} {PARAMETERS[n].display_unit}" for n in self.free)
+                + f", power {self.tethered.get('power_w', float('nan')) * 1e3:.3f} mW, residuals "
+                f"{self.tethered.get('force_residual_over_weight', float('nan')):.1e} (F), "
+                f"{self.tethered.get('moment_residual_nondim', float('nan')):.1e} (M)"
+            )
         if self.settling.size:
             lines.append("  settling of the final tethered run (per wingbeat: Fx/W Fz/W My/(W c)):")
             for k, row in enumerate(self.settling):
@@ -569,12 +718,19 @@ class TrimResult:
         import matplotlib.pyplot as plt
 
         fig, ax = plt.subplots(1, 2, figsize=(11, 4))
-        its = [it.iteration for it in self.iterations]
+        its = np.arange(len(self.iterations))
         for c in LONGITUDINAL_CRITERIA:
             ax[0].semilogy(its, [max(abs(it.residuals[c]), 1e-16) for it in self.iterations], "o-", label=c)
+        n1 = sum(1 for it in self.iterations if it.stage == "tethered")
+        if n1 < len(self.iterations):
+            ax[0].axvline(n1 - 0.5, color="grey", lw=0.8)
+            ax[0].text(n1 - 0.4, self.force_tol, " free flight", fontsize=8)
         ax[0].axhline(self.force_tol, color="k", ls="--", lw=0.8, label="tolerance")
-        ax[0].set(xlabel="Newton iteration", ylabel="|residual| (F/(m g), M/(m g c̄))",
-                  title=f"trim at {self.speed_m_s:g} m/s ({self.model})")
+        ax[0].set(
+            xlabel="Newton iterate (tethered, then free flight)",
+            ylabel="|residual| (F/(m g), M/(m g c̄))",
+            title=f"trim at {self.speed_m_s:g} m/s ({self.model})",
+        )
         ax[0].legend()
         if self.settling.size:
             k = np.arange(1, len(self.settling) + 1)
@@ -605,52 +761,21 @@ def _jsonable(d: Any) -> Any:
 # --- the search -------------------------------------------------------------------------------------------------
 
 
-class _Evaluator:
-    """Maps a parameter vector to the residual vector, counting runs and wingbeats."""
-
-    def __init__(self, base: Any, pitch0: float, speed: float, model: str, free: tuple[str, ...],
-                 settings: TrimSettings) -> None:
-        self.base, self.pitch0, self.speed, self.model, self.free = base, pitch0, speed, model, free
-        self.settings = settings
-        self.wingbeats_per_run = settings.runs_for(model)
-        self.W = float(base.weight)
-        self.Mscale = float(base.weight * base.planform.mean_chord)
+class _Counter:
+    def __init__(self) -> None:
         self.runs = 0
         self.wingbeats = 0
-        self.last: TetheredLoads | None = None
-
-    def vehicle_at(self, x: np.ndarray) -> tuple[Any, float]:
-        return apply_parameters(self.base, self.pitch0, dict(zip(self.free, x)))
-
-    def loads(self, x: np.ndarray, keep_history: bool = False) -> TetheredLoads:
-        veh, pitch = self.vehicle_at(x)
-        tl = tethered_loads(
-            veh, self.speed, pitch, self.model, wingbeats=self.wingbeats_per_run,
-            steps_per_wingbeat=self.settings.steps_per_wingbeat, model_options=self.settings.model_options,
-            keep_history=keep_history,
-        )
-        self.runs += 1
-        self.wingbeats += tl.wingbeats
-        self.last = tl
-        return tl
-
-    def scaled(self, tl: TetheredLoads) -> np.ndarray:
-        """All six averaged loads nondimensional: [Fx, Fy, Fz]/(m g), [Mx, My, Mz]/(m g c̄)."""
-        return np.concatenate([tl.force_G / self.W, tl.moment_G / self.Mscale])
-
-    def residual(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, TetheredLoads]:
-        tl = self.loads(x)
-        s = self.scaled(tl)
-        return s[[0, 2, 4]], s, tl
 
 
 def _residual_dict(r6: np.ndarray) -> dict[str, float]:
-    return {"Fx": float(r6[0]), "Fy": float(r6[1]), "Fz": float(r6[2]), "Mx": float(r6[3]), "My": float(r6[4]),
-            "Mz": float(r6[5])}
-
-
-def _converged(r6: np.ndarray, ftol: float, mtol: float) -> bool:
-    return bool(np.all(np.abs(r6[:3]) < ftol) and np.all(np.abs(r6[3:]) < mtol))
+    return {
+        "Fx": float(r6[0]),
+        "Fy": float(r6[1]),
+        "Fz": float(r6[2]),
+        "Mx": float(r6[3]),
+        "My": float(r6[4]),
+        "Mz": float(r6[5]),
+    }
 
 
 def _failing(r6: np.ndarray, ftol: float, mtol: float) -> list[str]:
@@ -662,6 +787,119 @@ def _failing(r6: np.ndarray, ftol: float, mtol: float) -> list[str]:
             scale = "m g" if i < 3 else "m g c̄"
             out.append(f"{n} = {r6[i]:+.3e} {scale} (tolerance {tol:g})")
     return out
+
+
+def _loads_ok(r6: np.ndarray, ftol: float, mtol: float) -> bool:
+    return bool(np.all(np.abs(r6[:3]) < ftol) and np.all(np.abs(r6[3:]) < mtol))
+
+
+@dataclass
+class _NewtonOutcome:
+    x: np.ndarray
+    r: np.ndarray
+    aux: Any
+    J: np.ndarray | None
+    failure: str | None
+
+
+def _newton(
+    fun: Callable[[np.ndarray], tuple[np.ndarray, Any]],
+    x: np.ndarray,
+    h: np.ndarray,
+    max_step: np.ndarray,
+    done: Callable[[np.ndarray, Any], bool],
+    failing: Callable[[np.ndarray, Any], str],
+    record: Callable[[int, np.ndarray, np.ndarray, Any, float, str], None],
+    settings: TrimSettings,
+    J0: np.ndarray | None = None,
+    say: Callable[[str], None] = lambda s: None,
+) -> _NewtonOutcome:
+    """Damped Newton on ``fun(x) = (r, aux)`` with forward differences (steps ``h``), Broyden updates, a
+    backtracking line search on |r| and a per-parameter step limit; minimum-norm steps when underdetermined."""
+    r, aux = fun(x)
+    record(0, x, r, aux, 0.0, "-")
+    J = J0
+    kind = "seed" if J0 is not None else "fd"
+    fresh = False
+    it = 0
+    while not done(r, aux):
+        if it >= settings.max_iterations:
+            return _NewtonOutcome(
+                x, r, aux, J, f"no convergence in {settings.max_iterations} iterations: " + failing(r, aux)
+            )
+        it += 1
+        if J is None or settings.jacobian == "finite-difference":
+            J = np.empty((len(r), len(x)))
+            for j in range(len(x)):
+                xp = x.copy()
+                xp[j] += h[j]
+                J[:, j] = (fun(xp)[0] - r) / h[j]
+            kind, fresh = "fd", True
+        dz = np.linalg.lstsq(J * h[None, :], -r, rcond=None)[0]
+        dx = dz * h
+        if not np.all(np.isfinite(dx)):
+            return _NewtonOutcome(x, r, aux, J, "singular Jacobian: " + failing(r, aux))
+        limit = float(np.max(np.abs(dx) / max_step))
+        if limit > 1.0:
+            dx = dx / limit
+        lam, accepted = 1.0, False
+        norm0 = float(np.linalg.norm(r))
+        for _ in range(6):
+            try:
+                rt, auxt = fun(x + lam * dx)
+            except SolverError:
+                lam *= 0.5
+                continue
+            if float(np.linalg.norm(rt)) <= (1.0 - 1e-4 * lam) * norm0:
+                accepted = True
+                break
+            lam *= 0.5
+        if not accepted:
+            if fresh or settings.jacobian == "finite-difference":
+                return _NewtonOutcome(
+                    x,
+                    r,
+                    aux,
+                    J,
+                    "line search failed with a fresh finite-difference Jacobian "
+                    "(no decrease of the residual); " + failing(r, aux),
+                )
+            say("      line search failed with the updated Jacobian: refreshing it by finite differences")
+            J = None
+            it -= 1
+            continue
+        s = lam * dx
+        if settings.jacobian == "broyden":
+            J = J + np.outer(rt - r - J @ s, s / h**2) / float(np.sum((s / h) ** 2))
+        x, r, aux = x + s, rt, auxt
+        record(it, x, r, aux, lam, kind)
+        kind, fresh = "broyden", False
+    return _NewtonOutcome(x, r, aux, J, None)
+
+
+#: averaged loads beyond this many m g (or m g c̄) mean the aerodynamic model diverged, not a poor trim guess
+IMPLAUSIBLE_LOAD = 50.0
+
+
+def _check_plausible(tl: TetheredLoads, W: float, Mscale: float) -> None:
+    per = np.abs(np.concatenate([tl.per_wingbeat[:, :3] / W, tl.per_wingbeat[:, 3:] / Mscale], axis=1))
+    if not np.all(np.isfinite(per)) or np.max(per) > IMPLAUSIBLE_LOAD:
+        k = int(np.argmax(np.max(np.where(np.isfinite(per), per, np.inf), axis=1)))
+        raise SolverError(
+            f"tethered run: implausible wingbeat-averaged load in wingbeat {k + 1} of {tl.wingbeats} "
+            f"(max |F|/(m g), |M|/(m g c̄) = {float(np.max(per[k])):.3g} > {IMPLAUSIBLE_LOAD:g}); "
+            "the aerodynamic model diverged"
+        )
+
+
+def _check_speed(speed: Any) -> float:
+    try:
+        v = float(speed)
+    except (TypeError, ValueError):
+        raise invalid("speed", speed, "a forward speed in m/s") from None
+    if not math.isfinite(v) or v < 0:
+        raise invalid("speed", speed, "a finite forward speed >= 0 m/s (along +x_G; 0 is hover)")
+    return v
 
 
 def trim(
@@ -680,8 +918,8 @@ def trim(
     ``model``: aerodynamic model name (``'quasi-steady'``, ``'uvlm'``). ``free``: the free parameters (names of
     :data:`PARAMETERS`, default :data:`DEFAULT_FREE`). ``seed``: ``'cold'`` starts from the vehicle's own
     kinematics at the stroke-plane-horizontal pitch; ``'quasi-steady'`` first trims with the quasi-steady model and
-    starts from its parameters and Jacobian (for ``model='uvlm'``); a :class:`TrimResult` seeds the same way (e.g.
-    the previous speed of a family). ``initial``: starting values (SI) overriding the seed for some parameters.
+    starts from its tethered parameters and Jacobian (meant for ``model='uvlm'``); a :class:`TrimResult` seeds the
+    same way (e.g. the previous speed of a family). ``initial``: starting values (SI) overriding the seed.
     ``log``: called with each progress line (the CLI prints them). Returns a :class:`TrimResult`; a search that
     does not converge returns ``converged=False`` with ``failure`` naming the criterion (it does not raise)."""
     from fwmav.vehicle import Vehicle, hawkmoth
@@ -692,40 +930,45 @@ def trim(
         vehicle = hawkmoth()
     if not isinstance(vehicle, Vehicle):
         raise invalid("vehicle", type(vehicle).__name__, "a fwmav.vehicle.Vehicle")
-    try:
-        speed = float(speed)
-    except (TypeError, ValueError):
-        raise invalid("speed", speed, "a forward speed in m/s") from None
-    if not math.isfinite(speed) or speed < 0:
-        raise invalid("speed", speed, "a finite forward speed >= 0 m/s (along +x_G; 0 is hover)")
+    speed = _check_speed(speed)
     if not isinstance(model, str):
         raise invalid("model", model, "a model name such as 'quasi-steady' or 'uvlm'")
     free_t = parse_free(free)
     say = log or (lambda s: None)
+    periodic_mode = settings.periodic_for(model)
 
     # --- starting point ---------------------------------------------------------------------------------------
     J0: np.ndarray | None = None
-    seed_runs = seed_wingbeats = 0
+    seed_wingbeats = 0
+    count = _Counter()
     pitch0 = vehicle.stroke_plane_angle
     base = vehicle
+    seed_result: TrimResult | None
     if isinstance(seed, TrimResult):
-        seed_result: TrimResult | None = seed
+        seed_result = seed
     elif seed == "quasi-steady":
         if model == "quasi-steady":
             seed_result = None
         else:
-            say("seed: quasi-steady trim")
-            seed_result = trim(vehicle, speed, model="quasi-steady", free=free_t,
-                               settings=replace(settings, model_options={}, wingbeats_per_run=None),
-                               initial=initial, log=lambda s: say("  [seed] " + s))
-            seed_runs, seed_wingbeats = seed_result.runs, seed_result.wingbeats_simulated
+            say("seed: quasi-steady trim (tethered stage only)")
+            seed_result = trim(
+                vehicle,
+                speed,
+                model="quasi-steady",
+                free=free_t,
+                settings=replace(settings, model_options={}, wingbeats_per_run=None, periodic="none"),
+                initial=initial,
+                log=lambda s: say("  [seed] " + s),
+            )
+            count.runs, count.wingbeats = seed_result.runs, seed_result.wingbeats_simulated
+            seed_wingbeats = seed_result.wingbeats_simulated
     elif seed == "cold":
         seed_result = None
     else:
         raise invalid("seed", seed, "'cold', 'quasi-steady' or a TrimResult")
     if seed_result is not None:
-        base = vehicle.with_(kinematics=seed_result.vehicle.kinematics)
-        pitch0 = seed_result.body_pitch_rad
+        base = vehicle.with_(kinematics=seed_result.tethered_vehicle.kinematics)
+        pitch0 = seed_result.tethered_pitch_rad
         if tuple(seed_result.free) == free_t and seed_result.jacobian.shape == (3, len(free_t)):
             J0 = np.array(seed_result.jacobian, dtype=float)
     values0 = {n: get_parameter(base, pitch0, n) for n in free_t}
@@ -733,157 +976,194 @@ def trim(
         if n not in free_t:
             raise invalid("initial trim value", n, f"one of the free parameters {', '.join(free_t)}")
         values0[n] = float(v)
-    ev = _Evaluator(base, pitch0, speed, model, free_t, settings)
-    x = np.array([values0[n] for n in free_t], dtype=float)
+
+    W = float(vehicle.weight)
+    Mscale = float(vehicle.weight * vehicle.planform.mean_chord)
+    n_run = settings.runs_for(model)
+    ftol, mtol = settings.force_tol, settings.moment_tol
+    iterations: list[TrimIteration] = []
+
+    def at(x_: np.ndarray) -> tuple[Any, float]:
+        return apply_parameters(base, pitch0, dict(zip(free_t, x_, strict=False)))
+
+    def tethered_fun(x_: np.ndarray) -> tuple[np.ndarray, Any]:
+        veh, pitch = at(x_)
+        tl = tethered_loads(
+            veh,
+            speed,
+            pitch,
+            model,
+            wingbeats=n_run,
+            steps_per_wingbeat=settings.steps_per_wingbeat,
+            model_options=settings.model_options,
+        )
+        count.runs += 1
+        count.wingbeats += tl.wingbeats
+        r6 = np.concatenate([tl.force_G / W, tl.moment_G / Mscale])
+        _check_plausible(tl, W, Mscale)
+        return r6[[0, 2, 4]], (r6, tl)
+
     h = np.array([PARAMETERS[n].fd_step for n in free_t])
     max_step = np.array([PARAMETERS[n].max_step for n in free_t])
     say(f"trim at {speed:g} m/s with the {model} model; free: {', '.join(free_t)}")
+    say("stage 1, tethered (body at constant velocity and attitude): residual = averaged applied load")
     say(
         "finite-difference steps (forward): "
-        + ", ".join(f"{n} {_display(n, s):g} {PARAMETERS[n].display_unit}" for n, s in zip(free_t, h))
-        + f"; {ev.wingbeats_per_run} tethered wingbeats per run, {settings.steps_per_wingbeat} steps per wingbeat"
+        + ", ".join(f"{n} {_display(n, s):g} {PARAMETERS[n].display_unit}" for n, s in zip(free_t, h, strict=False))
+        + f"; {n_run} tethered wingbeats per run (averages of the last), {settings.steps_per_wingbeat} steps per "
+        "wingbeat"
     )
-    header = "  it  " + "  ".join(f"{n}[{PARAMETERS[n].display_unit}]".rjust(18) for n in free_t)
-    header += "  " + "  ".join(c.rjust(10) for c in ("Fx/W", "Fz/W", "My/(Wc)", "lateral")) + "  step  jac"
-    say(header)
-
-    def row(it: int, x_: np.ndarray, r6: np.ndarray, lam: float, jac: str) -> str:
-        vals = "  ".join(f"{_display(n, v):18.6f}" for n, v in zip(free_t, x_))
-        lat = float(np.max(np.abs(r6[[1, 3, 5]])))
-        return f"  {it:2d}  {vals}  {r6[0]:+10.3e}  {r6[2]:+10.3e}  {r6[4]:+10.3e}  {lat:10.2e}  {lam:4.2f}  {jac}"
-
-    history: list[TrimIteration] = []
-
-    def record(it: int, x_: np.ndarray, r6: np.ndarray, lam: float, jac: str) -> None:
-        history.append(TrimIteration(it, dict(zip(free_t, map(float, x_))), _residual_dict(r6), lam, jac,
-                                     ev.runs + seed_runs, ev.wingbeats + seed_wingbeats))
-        say(row(it, x_, r6, lam, jac))
-
-    def fd_jacobian(x_: np.ndarray, r_: np.ndarray) -> np.ndarray:
-        J = np.empty((3, len(x_)))
-        for j in range(len(x_)):
-            xp = x_.copy()
-            xp[j] += h[j]
-            rp, _, _ = ev.residual(xp)
-            J[:, j] = (rp - r_) / h[j]
-        return J
-
-    ftol, mtol = settings.force_tol, settings.moment_tol
-    r, r6, tl = ev.residual(x)
-    record(0, x, r6, 0.0, "-")
-    J = J0
-    jac_kind = "seed" if J0 is not None else "fd"
-    fresh = False
-    failure: str | None = None
-    it = 0
-    while not _converged(r6, ftol, mtol):
-        if it >= settings.max_iterations:
-            failure = f"no convergence in {settings.max_iterations} iterations: " + "; ".join(_failing(r6, ftol, mtol))
-            break
-        it += 1
-        if J is None or settings.jacobian == "finite-difference":
-            J = fd_jacobian(x, r)
-            jac_kind, fresh = "fd", True
-        # Newton step (minimum-norm when more parameters are free than there are criteria), scaled by the
-        # finite-difference steps so that the parameters of different units weigh alike
-        try:
-            dz = -np.linalg.lstsq(J * h[None, :], r, rcond=None)[0]
-        except np.linalg.LinAlgError:
-            dz = np.full(len(x), np.nan)
-        dx = dz * h
-        if not np.all(np.isfinite(dx)):
-            failure = "singular Jacobian: the free parameters do not control " + ", ".join(LONGITUDINAL_CRITERIA)
-            break
-        limit = float(np.max(np.abs(dx) / max_step))
-        if limit > 1.0:
-            dx = dx / limit
-        # backtracking line search on |r| (Armijo with c = 1e-4)
-        lam, accepted = 1.0, False
-        norm0 = float(np.linalg.norm(r))
-        for _ in range(6):
-            xt = x + lam * dx
-            try:
-                rt, r6t, tlt = ev.residual(xt)
-            except SolverError:
-                lam *= 0.5
-                continue
-            if float(np.linalg.norm(rt)) <= (1.0 - 1e-4 * lam) * norm0:
-                accepted = True
-                break
-            lam *= 0.5
-        if not accepted:
-            if fresh or settings.jacobian == "finite-difference":
-                failure = (
-                    "line search failed with a fresh finite-difference Jacobian (no decrease of the residual); "
-                    "still above tolerance: " + "; ".join(_failing(r6, ftol, mtol))
-                )
-                break
-            J = None  # refresh and retry from the same point
-            say("      line search failed with the updated Jacobian: refreshing it by finite differences")
-            it -= 1
-            continue
-        s = lam * dx
-        used = jac_kind
-        if settings.jacobian == "broyden":
-            J = J + np.outer(rt - r - J @ s, s / h**2) / float(np.sum((s / h) ** 2))
-        x, r, r6, tl = xt, rt, r6t, tlt
-        record(it, x, r6, lam, used)
-        jac_kind, fresh = "broyden", False
-
-    converged = failure is None
-    # --- final: independent re-run for the settling table and the periodic state ----------------------------
-    veh_t, pitch_t = ev.vehicle_at(x)
-    final_runs = max(ev.wingbeats_per_run, 2)
-    tl_final = tethered_loads(
-        veh_t, speed, pitch_t, model, wingbeats=final_runs, steps_per_wingbeat=settings.steps_per_wingbeat,
-        model_options=settings.model_options, keep_history=True,
+    say(
+        "  it  "
+        + "  ".join(f"{n}[{PARAMETERS[n].display_unit}]".rjust(18) for n in free_t)
+        + "  "
+        + "  ".join(c.rjust(10) for c in ("Fx/W", "Fz/W", "My/(Wc)", "lateral"))
+        + "  step  jac"
     )
-    ev.runs += 1
-    ev.wingbeats += final_runs
-    settling = np.concatenate([tl_final.per_wingbeat[:, :3] / ev.W, tl_final.per_wingbeat[:, 3:] / ev.Mscale], axis=1)
-    r6_final = settling[-1]
-    if converged and not _converged(r6_final, ftol, mtol):
-        converged = False
-        failure = "the verification run does not meet the tolerance: " + "; ".join(_failing(r6_final, ftol, mtol))
 
-    state = None
-    periodic: dict[str, Any] = {"method": settings.periodic}
-    if settings.periodic != "none":
-        state, periodic = periodic_initial_state(
-            veh_t, speed, pitch_t, model, tl_final.history, settings, counter=ev, log=say
+    def record1(it: int, x_: np.ndarray, r: np.ndarray, aux: Any, lam: float, jac: str) -> None:
+        r6 = aux[0]
+        iterations.append(
+            TrimIteration(
+                it,
+                dict(zip(free_t, map(float, x_), strict=False)),
+                _residual_dict(r6),
+                lam,
+                jac,
+                count.runs,
+                count.wingbeats,
+                "tethered",
+            )
         )
-    params = {n: get_parameter(veh_t, pitch_t, n) for n in PARAMETERS}
+        vals = "  ".join(f"{_display(n, v):18.6f}" for n, v in zip(free_t, x_, strict=False))
+        lat = float(np.max(np.abs(r6[[1, 3, 5]])))
+        say(f"  {it:2d}  {vals}  {r6[0]:+10.3e}  {r6[2]:+10.3e}  {r6[4]:+10.3e}  {lat:10.2e}  {lam:4.2f}  {jac}")
+
+    out1 = _newton(
+        tethered_fun,
+        np.array([values0[n] for n in free_t], dtype=float),
+        h,
+        max_step,
+        done=lambda r, aux: _loads_ok(aux[0], ftol, mtol),
+        failing=lambda r, aux: "; ".join(_failing(aux[0], ftol, mtol)),
+        record=record1,
+        settings=settings,
+        J0=J0,
+        say=say,
+    )
+    failure = None if out1.failure is None else "tethered stage: " + out1.failure
+    x1 = out1.x
+    veh1, pitch1 = at(x1)
+    # independent verification run, long enough to show that the averaged loads of consecutive wingbeats agree
+    n_final = max(n_run, 2)
+    tl1 = tethered_loads(
+        veh1,
+        speed,
+        pitch1,
+        model,
+        wingbeats=n_final,
+        steps_per_wingbeat=settings.steps_per_wingbeat,
+        model_options=settings.model_options,
+        keep_history=True,
+    )
+    count.runs += 1
+    count.wingbeats += n_final
+    settling = np.concatenate([tl1.per_wingbeat[:, :3] / W, tl1.per_wingbeat[:, 3:] / Mscale], axis=1)
+    r6_1 = settling[-1]
+    if failure is None and not _loads_ok(r6_1, ftol, mtol):
+        failure = "tethered verification run above tolerance: " + "; ".join(_failing(r6_1, ftol, mtol))
+    change = float(np.max(np.abs(settling[-1] - settling[-2])))
+    if failure is None and change > min(ftol, mtol):
+        failure = (
+            f"tethered transient not settled: the averaged loads of the last two wingbeats differ by {change:.2e} "
+            f"(> {min(ftol, mtol):g}); increase wingbeats_per_run (now {n_run})"
+        )
+    tethered_info = {
+        "converged": failure is None,
+        "parameters": {n: get_parameter(veh1, pitch1, n) for n in PARAMETERS},
+        "frequency_hz": float(veh1.kinematics.frequency),
+        "body_pitch_rad": float(pitch1),
+        "power_w": float(tl1.power_w),
+        "force_residual_over_weight": float(np.max(np.abs(r6_1[:3]))),
+        "moment_residual_nondim": float(np.max(np.abs(r6_1[3:]))),
+        "lateral_residual": float(np.max(np.abs(r6_1[[1, 3, 5]]))),
+        "settling_change": float(np.max(np.abs(settling[-1] - settling[-2]))) if len(settling) > 1 else None,
+    }
+    say(
+        f"stage 1 {'converged' if failure is None else 'FAILED'}: {len(iterations) - 1} iterations, "
+        f"{count.runs} runs, {count.wingbeats} wingbeats; consecutive-wingbeat change of the averaged loads "
+        f"{tethered_info['settling_change']:.1e}"
+    )
+
+    # --- stage 2: periodic free flight --------------------------------------------------------------------------
+    veh_f, pitch_f, state, r6_f, power_f = veh1, pitch1, None, r6_1, tl1.power_w
+    periodic: dict[str, Any] = {"method": periodic_mode}
+    if periodic_mode != "none" and failure is None:
+        z0, info0 = periodic_estimate(veh1, speed, pitch1, tl1.history)
+        periodic.update(info0)
+        if periodic_mode == "estimate":
+            state = _state_from(z0)
+        else:
+            kin_free = [n for n in free_t if n != "body_pitch"] if periodic_mode == "free-flight" else []
+            out2 = periodic_free_flight(
+                veh1,
+                speed,
+                pitch1,
+                model,
+                z0,
+                kin_free,
+                settings,
+                count=count,
+                iterations=iterations,
+                log=say,
+                fix_pitch="body_pitch" not in free_t or periodic_mode == "shooting",
+            )
+            periodic.update(out2["info"])
+            veh_f, state = out2["vehicle"], out2["state"]
+            pitch_f = out2["info"]["mean_pitch_rad"]
+            if out2["failure"] is not None:
+                failure = "free-flight stage: " + out2["failure"]
+            if periodic_mode == "free-flight":
+                r6_f = out2["r6"]
+                power_f = out2["info"]["power_w"]
+    params = {n: get_parameter(veh_f, pitch_f, n) for n in PARAMETERS}
     result = TrimResult(
-        converged=converged,
+        converged=failure is None,
         failure=failure,
         speed_m_s=speed,
         model=model,
         free=free_t,
         parameters=params,
-        frequency_hz=float(veh_t.kinematics.frequency),
-        body_pitch_rad=float(pitch_t),
-        power_w=float(tl_final.power_w),
-        force_G=tl_final.force_G,
-        moment_G=tl_final.moment_G,
-        force_residual_over_weight=float(np.max(np.abs(r6_final[:3]))),
-        moment_residual_nondim=float(np.max(np.abs(r6_final[3:]))),
-        lateral_residual=float(np.max(np.abs(r6_final[[1, 3, 5]]))),
-        iterations=history,
-        fd_steps=dict(zip(free_t, map(float, h))),
-        jacobian=np.zeros((3, len(free_t))) if J is None else np.asarray(J),
-        wingbeats_simulated=ev.wingbeats + seed_wingbeats,
-        runs=ev.runs + seed_runs,
+        frequency_hz=float(veh_f.kinematics.frequency),
+        body_pitch_rad=float(pitch_f),
+        power_w=float(power_f),
+        force_G=r6_f[:3] * W,
+        moment_G=r6_f[3:] * Mscale,
+        force_residual_over_weight=float(np.max(np.abs(r6_f[:3]))),
+        moment_residual_nondim=float(np.max(np.abs(r6_f[3:]))),
+        lateral_residual=float(np.max(np.abs(r6_f[[1, 3, 5]]))),
+        iterations=iterations,
+        fd_steps=dict(zip(free_t, map(float, h), strict=False)),
+        jacobian=np.zeros((3, len(free_t))) if out1.J is None else np.asarray(out1.J),
+        wingbeats_simulated=count.wingbeats,
+        runs=count.runs,
         wall_time_s=time.perf_counter() - t_start,
         settling=settling,
-        vehicle=veh_t,
+        vehicle=veh_f,
         initial_state=state,
         periodic=periodic,
         settings=settings,
         force_tol=ftol,
         moment_tol=mtol,
+        stage="free-flight" if periodic_mode == "free-flight" and state is not None else "tethered",
+        tethered=tethered_info,
+        tethered_vehicle=veh1,
+        seed_wingbeats=seed_wingbeats,
     )
-    say(("converged" if converged else f"NOT converged: {failure}") + f" after {len(history) - 1} iterations, "
-        f"{result.runs} runs, {result.wingbeats_simulated} wingbeats, {result.wall_time_s:.2f} s")
+    say(
+        ("converged" if result.converged else f"NOT converged: {failure}") + f": {result.runs} runs, "
+        f"{result.wingbeats_simulated} wingbeats, {result.wall_time_s:.2f} s"
+    )
     return result
 
 
@@ -918,113 +1198,17 @@ def system_mass_matrix(vehicle: Any, pitch: float, t: np.ndarray, roll: float = 
     return acc / len(t)
 
 
-def _free_first_wingbeat(veh: Any, model: str, state: Any, settings: TrimSettings, wingbeats: int = 1) -> Any:
-    from fwmav.simulate import simulate
-
-    return simulate(veh, model, state, wingbeats=wingbeats, steps_per_wingbeat=settings.steps_per_wingbeat,
-                    mode="free", model_options=settings.model_options or None)
-
-
-def periodic_initial_state(
-    vehicle: Any,
-    speed: float,
-    pitch: float,
-    model: str,
-    tethered_history: Any,
-    settings: TrimSettings,
-    *,
-    counter: _Evaluator | None = None,
-    log: Callable[[str], None] | None = None,
-) -> tuple[Any, dict[str, Any]]:
-    """Initial body state (at the start of a wingbeat) whose free flight has the Eq.-9 averages.
-
-    First guess: the periodic part of the tethered applied load, divided by the averaged system mass matrix and
-    integrated twice, gives the oscillation of velocity, rate and attitude within a wingbeat; the initial values
-    are shifted so that the averages are ``u = speed, w = 0, q = 0, θ = pitch``. ``settings.periodic='shooting'``
-    then solves ``[ū_G - U, w̄_G, q̄, θ̄ - θ] = 0`` over the first free wingbeat by Newton with a finite-difference
-    Jacobian (steps 1e-3 m/s, 1e-2 rad/s, 1e-3 rad) on ``[u0, w0, q0, θ0]``."""
-    from fwmav.simulate import State
-
-    say = log or (lambda s: None)
-    h = tethered_history
-    b = h.meta["wingbeat_boundaries"]
-    i0, i1 = b[-2], b[-1]
-    t = h["t"][i0 : i1 + 1] - h["t"][i0]
-    T = float(t[-1])
-    F = -h["external_force_G"][i0 : i1 + 1]
-    M = -h["external_moment_G"][i0 : i1 + 1]
-    Mm = system_mass_matrix(vehicle, pitch, t[:-1])
-    acc = np.linalg.solve(Mm, np.concatenate([F, M], axis=1).T).T  # (n, 6): a_G, alpha_G
-    acc -= _mean(t, acc)  # the periodic part (the mean is the trim residual)
-    vel = _cumtrapz(t, acc)
-    vel -= _mean(t, vel)  # zero-mean oscillation of v_G and omega_G
-    ang = _cumtrapz(t, vel[:, 3:])
-    ang -= _mean(t, ang)
-    # initial values: the oscillation at t = 0 plus the required means; nose-up pitch is -rotation about y
-    v0 = vel[0, :3] + np.array([speed, 0.0, 0.0])
-    w0_G = vel[0, 3:]
-    pitch_0 = pitch - ang[0, 1]
-    R0 = _R(pitch_0)
-    info: dict[str, Any] = {"method": "estimate", "pitch0_rad": float(pitch_0), "iterations": 0}
-    z = np.array([v0[0], v0[2], float((R0.T @ w0_G)[1]), pitch_0])
-
-    def make_state(zz: np.ndarray) -> Any:
-        return State(np.zeros(3), _R(zz[3]), np.array([zz[0], 0.0, zz[1]]), np.array([0.0, zz[2], 0.0]))
-
-    targets = np.array([speed, 0.0, 0.0, pitch])
-    # q̄ is weighed by 1/10 (a rate of 0.01 rad/s matters like 1 mm/s)
-    weights = np.array([1.0, 1.0, 0.1, 1.0])
-
-    def averages(zz: np.ndarray) -> tuple[np.ndarray, Any]:
-        hist = _free_first_wingbeat(vehicle, model, make_state(zz), settings)
-        if counter is not None:
-            counter.runs += 1
-            counter.wingbeats += 1
-        avg = np.array([hist["wb_v_G"][0, 0], hist["wb_v_G"][0, 2], hist["wb_omega_b"][0, 1], hist["wb_euler"][0, 1]])
-        return avg, hist
-
-    if settings.periodic == "shooting":
-        steps = np.array([1e-3, 1e-3, 1e-2, 1e-3])
-        avg, hist = averages(z)
-        res = (avg - targets) * weights
-        it = 0
-        say(f"periodic initial state: shooting on [u0, w0, q0, theta0]; first-guess |residual| {np.max(np.abs(res)):.2e}")
-        while np.max(np.abs(res)) > settings.periodic_tol and it < 8:
-            it += 1
-            Jp = np.empty((4, 4))
-            for j in range(4):
-                zp = z.copy()
-                zp[j] += steps[j]
-                ap, _ = averages(zp)
-                Jp[:, j] = (ap - avg) * weights / steps[j]
-            dz = -np.linalg.solve(Jp, res)
-            z = z + dz
-            avg, hist = averages(z)
-            res = (avg - targets) * weights
-            say(f"  shooting iteration {it}: |residual| {np.max(np.abs(res)):.2e}")
-        info.update(method="shooting", iterations=it, residual=float(np.max(np.abs(res))),
-                    converged=bool(np.max(np.abs(res)) <= settings.periodic_tol))
-    else:
-        avg, hist = averages(z)
-    # defect x(T) - x(0) of the first free wingbeat
-    n1 = hist.meta["wingbeat_boundaries"][1]
-    info["defect"] = {
-        "u_m_s": float(hist["v_G"][n1, 0] - hist["v_G"][0, 0]),
-        "w_m_s": float(hist["v_G"][n1, 2] - hist["v_G"][0, 2]),
-        "q_rad_s": float(hist["omega_b"][n1, 1] - hist["omega_b"][0, 1]),
-        "theta_rad": float(hist["euler"][n1, 1] - hist["euler"][0, 1]),
-    }
-    info["first_wingbeat_averages"] = {"u_m_s": float(avg[0]), "w_m_s": float(avg[1]), "q_rad_s": float(avg[2]),
-                                       "theta_rad": float(avg[3])}
-    info["pitch0_rad"] = float(z[3])
-    info["period_s"] = T
-    return make_state(z), info
-
-
 def _R(pitch: float) -> np.ndarray:
     from fwmav.frames import R_G_b_from_euler
 
     return R_G_b_from_euler(0.0, pitch, 0.0)
+
+
+def _state_from(z: np.ndarray) -> Any:
+    """State from ``z = [u0, w0 (G, m/s), q0 (body y rate, rad/s), θ0 (rad)]`` at the origin."""
+    from fwmav.simulate import State
+
+    return State(np.zeros(3), _R(float(z[3])), np.array([z[0], 0.0, z[1]]), np.array([0.0, z[2], 0.0]))
 
 
 def _mean(t: np.ndarray, x: np.ndarray) -> np.ndarray:
@@ -1035,6 +1219,194 @@ def _cumtrapz(t: np.ndarray, x: np.ndarray) -> np.ndarray:
     out = np.zeros_like(x)
     out[1:] = np.cumsum(0.5 * (x[1:] + x[:-1]) * np.diff(t)[:, None], axis=0)
     return out
+
+
+def periodic_estimate(vehicle: Any, speed: float, pitch: float, tethered_history: Any) -> tuple[np.ndarray, dict]:
+    """First-order periodic initial state from a tethered trim run.
+
+    The periodic part of the applied load, divided by the wingbeat-averaged system mass matrix
+    (:func:`system_mass_matrix`), is the body's acceleration oscillation; integrated once and twice (zero mean)
+    it gives the velocity, rate and attitude oscillations, whose values at t = 0 plus the Eq.-9 means
+    (``u = speed``, ``w = q = 0``, ``θ = pitch``) are the initial state. Returns ``z = [u0, w0, q0, θ0]``."""
+    h = tethered_history
+    b = h.meta["wingbeat_boundaries"]
+    i0, i1 = b[-2], b[-1]
+    t = h["t"][i0 : i1 + 1] - h["t"][i0]
+    F = -h["external_force_G"][i0 : i1 + 1]
+    M = -h["external_moment_G"][i0 : i1 + 1]
+    Mm = system_mass_matrix(vehicle, pitch, t[:-1])
+    acc = np.linalg.solve(Mm, np.concatenate([F, M], axis=1).T).T  # (n, 6): a_G, alpha_G
+    acc -= _mean(t, acc)
+    vel = _cumtrapz(t, acc)
+    vel -= _mean(t, vel)
+    ang = _cumtrapz(t, vel[:, 3:])
+    ang -= _mean(t, ang)
+    # nose-up pitch is a negative rotation about y (frames.py), so θ(t) = θ̄ - ∫ω_y dt
+    pitch_0 = pitch - ang[0, 1]
+    q0 = float((_R(pitch_0).T @ vel[0, 3:])[1])
+    z = np.array([speed + vel[0, 0], vel[0, 2], q0, pitch_0])
+    info = {
+        "estimate": {"u0_m_s": float(z[0]), "w0_m_s": float(z[1]), "q0_rad_s": float(z[2]), "pitch0_rad": float(z[3])},
+        "pitch_oscillation_deg": float(np.degrees(np.ptp(ang[:, 1]))),
+        "mass_matrix_G": Mm.tolist(),
+    }
+    return z, info
+
+
+def free_flight_wingbeat(vehicle: Any, model: str, z: np.ndarray, settings: TrimSettings, wingbeats: int = 1) -> Any:
+    """Free flight of ``wingbeats`` wingbeats from ``z = [u0, w0, q0, θ0]`` (see :func:`_state_from`)."""
+    from fwmav.simulate import simulate
+
+    return simulate(
+        vehicle,
+        model,
+        _state_from(z),
+        wingbeats=wingbeats,
+        steps_per_wingbeat=settings.steps_per_wingbeat,
+        mode="free",
+        model_options=settings.model_options or None,
+    )
+
+
+def free_flight_loads(hist: Any, k: int = 0) -> np.ndarray:
+    """Wingbeat-averaged applied force and moment in free flight over wingbeat ``k``, from the momentum balance:
+    ``F̄ = ΔP / T`` and ``M̄ = ΔH_c / T`` (H_c the system angular momentum about the system centre of mass), G
+    axes, N and N m. These are the Eq.-7/8 loads of a free-flying vehicle; they vanish on a periodic orbit."""
+    b = hist.meta["wingbeat_boundaries"]
+    i0, i1 = b[k], b[k + 1]
+    T = float(hist["t"][i1] - hist["t"][i0])
+    P = hist["momentum_G"]
+    H = hist["angular_momentum_G"] - np.cross(hist["com_G"], P)
+    return np.concatenate([(P[i1] - P[i0]) / T, (H[i1] - H[i0]) / T])
+
+
+def periodic_free_flight(
+    vehicle: Any,
+    speed: float,
+    pitch: float,
+    model: str,
+    z0: np.ndarray,
+    kinematic_free: Sequence[str],
+    settings: TrimSettings,
+    *,
+    count: _Counter | None = None,
+    iterations: list[TrimIteration] | None = None,
+    log: Callable[[str], None] | None = None,
+    fix_pitch: bool = False,
+) -> dict[str, Any]:
+    """Stage 2: initial state (and, with ``kinematic_free``, kinematic corrections) making free flight periodic.
+
+    Unknowns ``[kinematic_free..., u0, w0, q0, θ0]``; residuals over the first free wingbeat: the momentum-balance
+    loads ``[F̄_x, F̄_z]/(m g)``, ``M̄_y/(m g c̄)`` (:func:`free_flight_loads`; skipped when no kinematic parameter is
+    free, i.e. plain shooting of the initial state) and the Eq.-9 averages ``ū_G - U``, ``w̄_G`` (m/s), ``q̄/10``
+    (rad/s) and, when ``fix_pitch``, ``θ̄ - pitch`` (rad). Newton as in stage 1 (finite-difference steps 1e-3 m/s,
+    1e-2 rad/s, 1e-3 rad for the state)."""
+    say = log or (lambda s: None)
+    cnt = count or _Counter()
+    kin = list(kinematic_free)
+    W = float(vehicle.weight)
+    Mscale = float(vehicle.weight * vehicle.planform.mean_chord)
+    ftol, mtol, ptol = settings.force_tol, settings.moment_tol, settings.periodic_tol
+    x0 = np.concatenate([[get_parameter(vehicle, pitch, n) for n in kin], z0])
+    h = np.concatenate([[PARAMETERS[n].fd_step for n in kin], [1e-3, 1e-3, 1e-2, 1e-3]])
+    max_step = np.concatenate([[PARAMETERS[n].max_step for n in kin], [0.5, 0.5, 20.0, math.radians(10.0)]])
+    nk = len(kin)
+    weights = np.array([1.0, 1.0, 0.1])
+
+    def fun(x: np.ndarray) -> tuple[np.ndarray, Any]:
+        veh, _ = apply_parameters(vehicle, pitch, dict(zip(kin, x[:nk], strict=False)))
+        hist = free_flight_wingbeat(veh, model, x[nk:], settings)
+        cnt.runs += 1
+        cnt.wingbeats += 1
+        L = free_flight_loads(hist)
+        r6 = np.concatenate([L[:3] / W, L[3:] / Mscale])
+        avg = np.array([hist["wb_v_G"][0, 0] - speed, hist["wb_v_G"][0, 2], hist["wb_omega_b"][0, 1]]) * weights
+        parts = [r6[[0, 2, 4]]] if nk else []
+        parts.append(avg)
+        if fix_pitch:
+            parts.append([hist["wb_euler"][0, 1] - pitch])
+        return np.concatenate(parts), (r6, avg, hist, veh)
+
+    def done(r: np.ndarray, aux: Any) -> bool:
+        r6, _avg = aux[0], aux[1]
+        ok_avg = bool(np.all(np.abs(r[3 if nk else 0 :]) < ptol))
+        return ok_avg and (not nk or _loads_ok(r6, ftol, mtol))
+
+    def failing(r: np.ndarray, aux: Any) -> str:
+        msgs = _failing(aux[0], ftol, mtol) if nk else []
+        names = ["ū - U (m/s)", "w̄ (m/s)", "q̄/10 (rad/s)", "θ̄ - θ (rad)"]
+        for name, v in zip(names, r[3 if nk else 0 :], strict=False):
+            if abs(v) >= ptol:
+                msgs.append(f"{name} = {v:+.3e} (tolerance {ptol:g})")
+        return "; ".join(msgs)
+
+    names = kin + ["u0", "w0", "q0", "theta0"]
+    units = [PARAMETERS[n].display_unit for n in kin] + ["m/s", "m/s", "rad/s", "deg"]
+    what = "kinematics and initial state" if nk else "initial state (shooting)"
+    say(f"stage 2, free flight: {what} such that the first free wingbeat is periodic with the Eq.-9 averages")
+    say(
+        "  it  "
+        + "  ".join(f"{n}[{u}]".rjust(14) for n, u in zip(names, units, strict=False))
+        + "  "
+        + "  ".join(c.rjust(10) for c in ("Fx/W", "Fz/W", "My/(Wc)", "u-U", "w", "q/10"))
+        + "  step  jac"
+    )
+
+    def disp(x: np.ndarray) -> list[float]:
+        return [_display(n, v) for n, v in zip(kin, x[:nk], strict=False)] + [
+            x[nk],
+            x[nk + 1],
+            x[nk + 2],
+            math.degrees(x[nk + 3]),
+        ]
+
+    def record(it: int, x: np.ndarray, r: np.ndarray, aux: Any, lam: float, jac: str) -> None:
+        r6, avg = aux[0], aux[1]
+        if iterations is not None:
+            vals = {n: float(v) for n, v in zip(kin, x[:nk], strict=False)}
+            res = _residual_dict(r6)
+            res.update({"u_minus_U": float(avg[0]), "w": float(avg[1]), "q_over_10": float(avg[2])})
+            iterations.append(
+                TrimIteration(
+                    it, vals, res, lam, jac, cnt.runs, cnt.wingbeats, "free-flight", state=[float(v) for v in x[nk:]]
+                )
+            )
+        say(
+            f"  {it:2d}  "
+            + "  ".join(f"{v:14.6f}" for v in disp(x))
+            + "  "
+            + "  ".join(f"{v:+10.3e}" for v in (r6[0], r6[2], r6[4], *avg))
+            + f"  {lam:4.2f}  {jac}"
+        )
+
+    out = _newton(fun, x0, h, max_step, done, failing, record, settings, say=say)
+    r6, avg, hist, veh = out.aux
+    zf = out.x[nk:]
+    n1 = hist.meta["wingbeat_boundaries"][1]
+    info = {
+        "method": "free-flight" if nk else "shooting",
+        "state": {"u0_m_s": float(zf[0]), "w0_m_s": float(zf[1]), "q0_rad_s": float(zf[2]), "pitch0_rad": float(zf[3])},
+        "pitch0_rad": float(zf[3]),
+        "mean_pitch_rad": float(hist["wb_euler"][0, 1]),
+        "power_w": float(hist["wb_power_positive"][0]),
+        "first_wingbeat_loads": _residual_dict(r6),
+        "first_wingbeat_averages": {
+            "u_m_s": float(hist["wb_v_G"][0, 0]),
+            "w_m_s": float(hist["wb_v_G"][0, 2]),
+            "q_rad_s": float(hist["wb_omega_b"][0, 1]),
+            "theta_rad": float(hist["wb_euler"][0, 1]),
+        },
+        "defect": {
+            "u_m_s": float(hist["v_G"][n1, 0] - hist["v_G"][0, 0]),
+            "w_m_s": float(hist["v_G"][n1, 2] - hist["v_G"][0, 2]),
+            "q_rad_s": float(hist["omega_b"][n1, 1] - hist["omega_b"][0, 1]),
+            "theta_rad": float(hist["euler"][n1, 1] - hist["euler"][0, 1]),
+        },
+        "kinematic_corrections": {
+            n: float(v - get_parameter(vehicle, pitch, n)) for n, v in zip(kin, out.x[:nk], strict=False)
+        },
+    }
+    return {"vehicle": veh, "state": _state_from(zf), "r6": r6, "info": info, "failure": out.failure}
 
 
 def trim_family(
@@ -1074,7 +1446,10 @@ __all__ = [
     "tethered_loads",
     "trim",
     "trim_family",
-    "periodic_initial_state",
+    "periodic_estimate",
+    "periodic_free_flight",
+    "free_flight_loads",
+    "free_flight_wingbeat",
     "system_mass_matrix",
     "ConfigError",
 ]

@@ -1,0 +1,71 @@
+"""``fwmav stability``: linearised wingbeat-averaged dynamics at a trim, eigenvalues and modes (paper Figure 4)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    from fwmav.commands.trim import add_trim_arguments
+
+    p = sub.add_parser(
+        "stability",
+        help="linearise the wingbeat-averaged dynamics at a trim: derivatives, eigenvalues, modes",
+        description=(
+            "Trims first (same options as fwmav trim) or loads a saved trim (--trim FILE), then linearises the "
+            "wingbeat-averaged dynamics by central differences of tethered runs in u, v, w, p, q, r, phi, theta; "
+            "prints the stability derivatives, the longitudinal (u, w, q, theta) and lateral (v, p, r, phi) "
+            "eigenvalues with their modes, and with --out writes stability.json and the eigenvalue map "
+            "eigenvalues.png (paper Figure 4)."
+        ),
+    )
+    add_trim_arguments(p)
+    p.add_argument("--trim", metavar="FILE", help="a trim.json written by fwmav trim --out (skips the trim search)")
+    p.add_argument(
+        "--point",
+        default="free-flight",
+        choices=["free-flight", "tethered"],
+        help="linearise at the free-flight trim (default) or at the tethered-stage trim",
+    )
+    p.add_argument("--json", action="store_true", help="print the result as JSON (progress to stderr)")
+    p.add_argument("--out", metavar="DIR", help="write stability.json, eigenvalues.png (and trim.json) there")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from fwmav.errors import SolverError
+    from fwmav.stability import linearise
+    from fwmav.trim import TrimResult
+
+    stream = sys.stderr if args.json else sys.stdout
+
+    def log(s: str) -> None:
+        print(s, file=stream, flush=True)
+
+    if args.trim:
+        tr = TrimResult.load(args.trim)
+        log(f"loaded the trim {args.trim}: {tr.speed_m_s:g} m/s, {tr.model}, f {tr.frequency_hz:.4f} Hz")
+    else:
+        from fwmav.commands.trim import trim_from_args
+
+        tr = trim_from_args(args, log)
+        log(tr.report())
+    if not tr.converged:
+        raise SolverError(f"no converged trim to linearise about ({tr.failure})")
+    model = args.model if not args.trim else tr.model
+    st = linearise(tr, model=model, point=args.point, log=log)
+    if args.out:
+        out = Path(args.out)
+        st.save(out / "stability.json")
+        st.plot(out / "eigenvalues.png")
+        if not args.trim:
+            tr.save(out / "trim.json")
+        log(f"wrote {out / 'stability.json'} and {out / 'eigenvalues.png'}")
+    if args.json:
+        print(json.dumps(st.summary(), indent=2))
+    else:
+        print(st.report())
+    return 0

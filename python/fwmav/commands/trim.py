@@ -1,0 +1,106 @@
+"""``fwmav trim``: trim search at a forward speed (paper §3.1, Eqs. 6-9), printing every Newton iterate."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+
+def add_trim_arguments(p: argparse.ArgumentParser) -> None:
+    """The options shared by ``fwmav trim`` and ``fwmav stability`` (which trims first)."""
+    from fwmav.trim import DEFAULT_FREE, PARAMETERS
+
+    p.add_argument("--speed", type=float, default=0.0, help="forward speed along x_G, m/s, >= 0 (default 0: hover)")
+    p.add_argument(
+        "--model",
+        default="quasi-steady",
+        choices=["quasi-steady", "uvlm"],
+        help="aerodynamic model (default quasi-steady)",
+    )
+    p.add_argument("--vehicle", metavar="TOML", help="vehicle file (default: the built-in hawkmoth)")
+    p.add_argument(
+        "--free",
+        default=",".join(DEFAULT_FREE),
+        metavar="NAMES",
+        help="comma-separated free parameters, at least 3 (default %(default)s); choose from: "
+        + "; ".join(f"{n} ({p.display_unit}: {p.description})" for n, p in PARAMETERS.items()),
+    )
+    p.add_argument(
+        "--seed",
+        default=None,
+        choices=["cold", "quasi-steady"],
+        help="first guess: the vehicle's own kinematics ('cold') or a quasi-steady trim (default: "
+        "quasi-steady for --model uvlm, cold otherwise)",
+    )
+    p.add_argument(
+        "--periodic",
+        default=None,
+        choices=["free-flight", "shooting", "estimate", "none"],
+        help="stage 2 (see fwmav.trim.TrimSettings): default free-flight for quasi-steady, estimate for uvlm",
+    )
+    p.add_argument("--steps-per-wingbeat", type=int, default=60, help="time steps per wingbeat (default 60)")
+    p.add_argument(
+        "--wingbeats-per-run",
+        type=int,
+        default=None,
+        help="tethered wingbeats per run (default: quasi-steady 2, uvlm 4)",
+    )
+    p.add_argument("--force-tol", type=float, default=1e-3, help="tolerance on |F_i|/(m g) (default 1e-3)")
+    p.add_argument("--moment-tol", type=float, default=1e-3, help="tolerance on |M_i|/(m g c) (default 1e-3)")
+    p.add_argument("--max-iterations", type=int, default=25, help="Newton iterations per stage (default 25)")
+
+
+def trim_from_args(args: argparse.Namespace, log) -> object:
+    from fwmav.errors import invalid
+    from fwmav.trim import TrimSettings, parse_free, trim
+    from fwmav.vehicle import hawkmoth, load_vehicle
+
+    if args.speed < 0:
+        raise invalid("--speed", args.speed, "a forward speed >= 0 m/s (0 is hover)")
+    free = parse_free(args.free)
+    vehicle = load_vehicle(args.vehicle) if args.vehicle else hawkmoth()
+    settings = TrimSettings(
+        steps_per_wingbeat=args.steps_per_wingbeat,
+        wingbeats_per_run=args.wingbeats_per_run,
+        force_tol=args.force_tol,
+        moment_tol=args.moment_tol,
+        max_iterations=args.max_iterations,
+        periodic=args.periodic,
+    )
+    seed = args.seed or ("quasi-steady" if args.model == "uvlm" else "cold")
+    return trim(vehicle, args.speed, model=args.model, free=free, seed=seed, settings=settings, log=log)
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "trim",
+        help="find the trimmed wing kinematics, body attitude and periodic initial state at a forward speed",
+        description=(
+            "Trim search of Kim et al. 2015 (paper Eqs. 6-9). Stage 1: Newton iteration with a finite-difference "
+            "Jacobian on tethered runs (body at constant velocity and attitude) until the wingbeat-averaged "
+            "force and moment vanish. Stage 2: the initial state (and kinematic corrections) that make the free "
+            "flight periodic with the averages of Eq. 9. Prints the residual of every criterion per iteration "
+            "and the result; writes DIR/trim.json and DIR/trim.png with --out. Angles print in degrees."
+        ),
+    )
+    add_trim_arguments(p)
+    p.add_argument("--json", action="store_true", help="print the result as one JSON object (progress to stderr)")
+    p.add_argument("--out", metavar="DIR", help="write trim.json (reloadable) and trim.png there")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    stream = sys.stderr if args.json else sys.stdout
+    result = trim_from_args(args, lambda s: print(s, file=stream, flush=True))
+    if args.out:
+        out = Path(args.out)
+        result.save(out / "trim.json")
+        result.plot(out / "trim.png")
+        print(f"wrote {out / 'trim.json'} and {out / 'trim.png'}", file=stream)
+    if args.json:
+        print(json.dumps(result.summary(), indent=2))
+    else:
+        print(result.report())
+    return 0 if result.converged else 1

@@ -1,0 +1,260 @@
+"""Validation of the trim search and the linearised stability (issue 5).
+
+Cases ``trim_*``: the trim satisfies its criteria when re-simulated independently (tethered stage in tethered
+mode, free-flight stage in free flight), the lateral criteria vanish by symmetry, free flight from the periodic
+initial state stays in a small band for the first wingbeats, and the forward-flight trims 0-3 m/s form a smooth
+family with body pitch falling as speed rises. Cases ``stability_*``: the hover longitudinal structure of the
+literature (one unstable oscillatory mode, two stable subsidences; Sun and co-workers, paper Figure 4), the
+longitudinal/lateral decoupling, and the linear model's prediction of a perturbation against free flight.
+
+All run the quasi-steady model; the hover trim is computed once per process and shared by the cases.
+"""
+
+from __future__ import annotations
+
+import math
+from functools import lru_cache
+
+import numpy as np
+
+from fwmav.validation import CaseResult, case
+
+
+def _steps(quick: bool) -> int:
+    # 48 steps per wingbeat keep simulate's O(dt²) start-up error of a free run below 0.2 % m g c̄ in M_y
+    return 48 if quick else 80
+
+
+@lru_cache(maxsize=4)
+def hover_trim(quick: bool):
+    from fwmav.trim import TrimSettings, trim
+
+    return trim(speed=0.0, settings=TrimSettings(steps_per_wingbeat=_steps(quick)))
+
+
+@lru_cache(maxsize=4)
+def hover_stability(quick: bool):
+    from fwmav.stability import linearise
+
+    return linearise(hover_trim(quick))
+
+
+@case("trim_hover_tethered_recheck", "the tethered-stage hover trim re-simulated independently meets Eqs. 7-8")
+def trim_hover_tethered_recheck(quick: bool) -> list[CaseResult]:
+    from fwmav.simulate import State, simulate
+
+    tr = hover_trim(quick)
+    v = tr.tethered_vehicle
+    # independent: a different step count and run length from the search, plain simulate
+    N = _steps(quick) + 12
+    h = simulate(
+        v,
+        "quasi-steady",
+        State.from_euler(pitch=tr.tethered_pitch_rad),
+        wingbeats=2,
+        steps_per_wingbeat=N,
+        mode="tethered",
+    )
+    W, Ms = v.weight, v.weight * v.planform.mean_chord
+    F = -h["wb_external_force_G"][-1] / W
+    M = -h["wb_external_moment_G"][-1] / Ms
+    note = f"tethered trim at {tr.tethered['frequency_hz']:.3f} Hz, pitch {math.degrees(tr.tethered_pitch_rad):.3f} deg"
+    return [
+        CaseResult("trim_hover_tethered_recheck", "F_x/(m g)", 0.0, F[0], 1e-3, "absolute", note),
+        CaseResult(
+            "trim_hover_tethered_recheck",
+            "F_z/(m g)",
+            0.0,
+            F[2],
+            1e-3,
+            "absolute",
+            "tolerance = the trim tolerance; the re-run uses another time step, so this also bounds the "
+            "step dependence",
+        ),
+        CaseResult("trim_hover_tethered_recheck", "M_y/(m g c)", 0.0, M[1], 1e-3, "absolute"),
+        CaseResult("trim_hover_tethered_recheck", "converged flag", 1.0, float(tr.converged), 0.0, "absolute"),
+    ]
+
+
+@case("trim_hover_free_flight_recheck", "the free-flight hover trim: one free wingbeat is periodic (Eqs. 7-9)")
+def trim_hover_free_flight_recheck(quick: bool) -> list[CaseResult]:
+    from fwmav.simulate import simulate
+    from fwmav.trim import free_flight_loads
+
+    tr = hover_trim(quick)
+    v = tr.vehicle
+    h = simulate(v, "quasi-steady", tr.initial_state, wingbeats=1, steps_per_wingbeat=_steps(quick))
+    W, Ms = v.weight, v.weight * v.planform.mean_chord
+    L = free_flight_loads(h)
+    name = "trim_hover_free_flight_recheck"
+    return [
+        CaseResult(name, "F_x/(m g) = ΔP_x/(T m g)", 0.0, L[0] / W, 1e-3, "absolute"),
+        CaseResult(name, "F_z/(m g) = ΔP_z/(T m g)", 0.0, L[2] / W, 1e-3, "absolute"),
+        CaseResult(name, "M_y/(m g c) = ΔH_y/(T m g c)", 0.0, L[4] / Ms, 1e-3, "absolute"),
+        CaseResult(name, "mean u_G (m/s)", 0.0, h["wb_v_G"][0, 0], 1e-3, "absolute"),
+        CaseResult(name, "mean w_G (m/s)", 0.0, h["wb_v_G"][0, 2], 1e-3, "absolute"),
+        CaseResult(name, "mean q (rad/s)", 0.0, h["wb_omega_b"][0, 1], 1e-2, "absolute"),
+    ]
+
+
+@case("trim_hover_lateral_symmetry", "lateral averaged loads of the hover trim vanish by left-right symmetry")
+def trim_hover_lateral_symmetry(quick: bool) -> list[CaseResult]:
+    tr = hover_trim(quick)
+    return [
+        CaseResult(
+            "trim_hover_lateral_symmetry",
+            "max(|F_y|/(m g), |M_x|, |M_z| /(m g c))",
+            0.0,
+            tr.lateral_residual,
+            1e-10,
+            "absolute",
+            "mirror-symmetric vehicle: round-off only",
+        )
+    ]
+
+
+@case("trim_hover_free_flight_band", "free flight from the periodic state stays near trim for the first wingbeats")
+def trim_hover_free_flight_band(quick: bool) -> list[CaseResult]:
+    from fwmav.simulate import simulate
+
+    tr = hover_trim(quick)
+    n = 3
+    h = simulate(tr.vehicle, "quasi-steady", tr.initial_state, wingbeats=n, steps_per_wingbeat=_steps(quick))
+    du = float(np.max(np.abs(h["wb_v_G"][:, 0])))
+    dw = float(np.max(np.abs(h["wb_v_G"][:, 2])))
+    dth = float(np.max(np.abs(h["wb_euler"][:, 1] - tr.body_pitch_rad)))
+    note = (
+        f"{n} wingbeats; the unstable oscillatory mode doubles in about 100 ms (2.4 wingbeats), so the band "
+        "is set well above the growth of the trim's 1e-3 residual but far below the hover induced velocity"
+    )
+    name = "trim_hover_free_flight_band"
+    return [
+        CaseResult(name, "max wingbeat-mean |u_G| (m/s)", 0.02, du, 0.0, "upper_bound", note),
+        CaseResult(name, "max wingbeat-mean |w_G| (m/s)", 0.02, dw, 0.0, "upper_bound"),
+        CaseResult(name, "max wingbeat-mean |θ - θ_trim| (deg)", 1.0, math.degrees(dth), 0.0, "upper_bound"),
+    ]
+
+
+@case("trim_forward_family", "trims 0-3 m/s: converged, smooth, body pitch falling as speed rises")
+def trim_forward_family(quick: bool) -> list[CaseResult]:
+    from fwmav.trim import TrimSettings, trim_family
+
+    speeds = [0.0, 1.5, 3.0] if quick else [0.0, 0.75, 1.5, 2.25, 3.0]
+    fam = trim_family(speeds, settings=TrimSettings(steps_per_wingbeat=_steps(quick)))
+    pitch = np.degrees([r.body_pitch_rad for r in fam])
+    freq = np.array([r.frequency_hz for r in fam])
+    name = "trim_forward_family"
+    dp = np.diff(pitch)
+    out = [
+        CaseResult(name, "all converged", 1.0, float(all(r.converged for r in fam)), 0.0, "absolute"),
+        CaseResult(
+            name,
+            "largest pitch increase between speeds (deg)",
+            0.0,
+            float(np.max(dp)),
+            0.0,
+            "upper_bound",
+            "pitch must fall monotonically: "
+            + ", ".join(f"{s:g} m/s {p:.2f} deg" for s, p in zip(speeds, pitch, strict=False)),
+        ),
+    ]
+    if len(speeds) >= 4:
+        # smoothness: second differences small against the first (no jump to another solution branch)
+        out.append(
+            CaseResult(
+                name,
+                "max |Δ²θ| / max |Δθ|",
+                0.0,
+                float(np.max(np.abs(np.diff(dp))) / np.max(np.abs(dp))),
+                1.0,
+                "absolute",
+                "frequencies " + ", ".join(f"{f:.2f}" for f in freq) + " Hz",
+            )
+        )
+    else:
+        out.append(
+            CaseResult(
+                name,
+                "max |Δf| between neighbouring speeds (Hz)",
+                0.0,
+                float(np.max(np.abs(np.diff(freq)))),
+                5.0,
+                "absolute",
+                "frequencies " + ", ".join(f"{f:.2f}" for f in freq) + " Hz",
+            )
+        )
+    return out
+
+
+def _mode_text(m: dict) -> str:
+    im = f" ± {m['imag_1_s']:.2f}i" if m["oscillatory"] else ""
+    return f"{m['name']} ({m['real_1_s']:+.2f}{im} 1/s)"
+
+
+@case("stability_hover_longitudinal_structure", "hover: one unstable oscillatory mode + two stable subsidences")
+def stability_hover_longitudinal_structure(quick: bool) -> list[CaseResult]:
+    st = hover_stability(quick)
+    names = [m["name"] for m in st.longitudinal["modes"]]
+    n_uo = sum(1 for m in st.longitudinal["modes"] if m["oscillatory"] and not m["stable"])
+    n_ss = sum(1 for m in st.longitudinal["modes"] if not m["oscillatory"] and m["stable"])
+    n_other = len(st.longitudinal["modes"]) - n_uo - n_ss
+    note = "modes: " + ", ".join(_mode_text(m) for m in st.longitudinal["modes"])
+    name = "stability_hover_longitudinal_structure"
+    return [
+        CaseResult(
+            name,
+            "unstable oscillatory pairs",
+            1.0,
+            n_uo,
+            0.0,
+            "absolute",
+            "Sun & Xiong 2005, Zhang & Sun 2010 (averaged models); paper Fig. 4: hover unstable. " + note,
+        ),
+        CaseResult(name, "stable real modes (subsidences)", 2.0, n_ss, 0.0, "absolute", ", ".join(names)),
+        CaseResult(name, "other longitudinal modes", 0.0, n_other, 0.0, "absolute"),
+    ]
+
+
+@case("stability_hover_decoupling", "hover: longitudinal and lateral blocks decouple by symmetry")
+def stability_hover_decoupling(quick: bool) -> list[CaseResult]:
+    st = hover_stability(quick)
+    return [
+        CaseResult(
+            "stability_hover_decoupling",
+            "off-block |A| / block |A| (scaled states)",
+            0.0,
+            st.coupling,
+            1e-8,
+            "absolute",
+            "mirror symmetry makes the cross derivatives round-off",
+        )
+    ]
+
+
+@case("stability_linear_vs_nonlinear", "the linear model predicts the early growth of a perturbation in free flight")
+def stability_linear_vs_nonlinear(quick: bool) -> list[CaseResult]:
+    from fwmav.stability import compare_linear_nonlinear
+
+    tr, st = hover_trim(quick), hover_stability(quick)
+    c = compare_linear_nonlinear(tr, st, perturbation={"u": 0.02}, wingbeats=3)
+    name = "stability_linear_vs_nonlinear"
+    return [
+        CaseResult(
+            name,
+            "max |δx_nl - δx_lin| / max |δx_nl| (3 wingbeats)",
+            0.0,
+            c.relative_error,
+            0.25,
+            "absolute",
+            "δu0 = 0.02 m/s; wingbeat-averaged u, w, q, θ; 25 % allows for the averaged model being only "
+            "qualitative for the hawkmoth (Zhang & Sun 2010) while catching a wrong sign or mode",
+        ),
+        CaseResult(
+            name,
+            "growth of |δx| over 3 wingbeats, linear / nonlinear",
+            1.0,
+            c.growth_linear / c.growth_nonlinear,
+            0.3,
+            "relative",
+        ),
+    ]

@@ -85,17 +85,17 @@ class UvlmSolver:
     def __new__(
         cls,
         surfaces: list[SurfaceMesh],
-        rho: float = 1.225,
+        rho: float | None = None,
         freestream_g: _F64 | None = None,
-        wake: str = "free",
-        core: str = "vatistas2",
-        core_radius_m: float = 1e-3,
-        core_growth: str = "lamb-oseen",
-        eddy_viscosity_coefficient: float = 1.0,
-        kinematic_viscosity: float = 1.46e-5,
-        bound_core_radius_m: float = 1e-7,
-        wake_max_rows: int | None = ...,
-        lev: str = "off",
+        wake: str | None = None,
+        core: str | None = None,
+        core_radius_m: float | None = None,
+        core_growth: str | None = None,
+        eddy_viscosity_coefficient: float | None = None,
+        kinematic_viscosity: float | None = None,
+        bound_core_radius_m: float | None = None,
+        wake_max_rows: int | None = None,
+        lev: str | None = None,
     ) -> UvlmSolver: ...
     def step(
         self,
@@ -106,6 +106,7 @@ class UvlmSolver:
         dt: float,
         moment_points_g: _F64,
     ) -> dict[str, _F64 | float | int]: ...
+    def options(self) -> dict[str, object]: ...
     def reset(self) -> None: ...
     def set_record_wake(self, on: bool) -> None: ...
     @property

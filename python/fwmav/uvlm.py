@@ -101,16 +101,21 @@ class Simulation:
         *,
         rho: float = 1.225,
         freestream_G: Sequence[float] = (0.0, 0.0, 0.0),
-        wake: str = "free",
-        core: str = "vatistas2",
-        core_radius_m: float = 1e-3,
-        core_growth: str = "lamb-oseen",
-        eddy_viscosity_coefficient: float = 1.0,
-        kinematic_viscosity: float = 1.46e-5,
-        wake_max_rows: int | None = 240,
-        lev: str = "off",
+        wake: str | None = None,
+        core: str | None = None,
+        core_radius_m: float | None = None,
+        core_growth: str | None = None,
+        eddy_viscosity_coefficient: float | None = None,
+        kinematic_viscosity: float | None = None,
+        wake_max_rows: int | None = -1,
+        lev: str | None = None,
     ) -> None:
+        """Options left at None take the Rust core's defaults (see :meth:`options`); ``wake_max_rows=None``
+        means an unbounded wake and ``-1`` the core's default bound."""
         self.surfaces = list(surfaces)
+        if wake_max_rows is not None and wake_max_rows != -1 and wake_max_rows < 1:
+            raise invalid("wake_max_rows", wake_max_rows, "None (unbounded) or at least 1 row")
+        rows = None if wake_max_rows == -1 else (0 if wake_max_rows is None else int(wake_max_rows))
         self._solver = _core.UvlmSolver(
             self.surfaces,
             rho=rho,
@@ -121,9 +126,13 @@ class Simulation:
             core_growth=core_growth,
             eddy_viscosity_coefficient=eddy_viscosity_coefficient,
             kinematic_viscosity=kinematic_viscosity,
-            wake_max_rows=wake_max_rows,
+            wake_max_rows=rows,
             lev=lev,
         )
+
+    def options(self) -> dict[str, object]:
+        """The solver options in force (named values)."""
+        return self._solver.options()
 
     @property
     def time(self) -> float:

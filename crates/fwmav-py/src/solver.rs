@@ -63,45 +63,113 @@ pub struct UvlmSolver {
 
 #[pymethods]
 impl UvlmSolver {
+    /// Every option left as None takes the Rust core's default (`SolverOptions::default()`, documented there).
+    /// `wake_max_rows = 0` means an unbounded wake.
     #[new]
     #[pyo3(signature = (
-        surfaces, rho = 1.225, freestream_g = None, wake = "free", core = "vatistas2", core_radius_m = 1e-3,
-        core_growth = "lamb-oseen", eddy_viscosity_coefficient = 1.0, kinematic_viscosity = 1.46e-5,
-        bound_core_radius_m = 1e-7, wake_max_rows = Some(240), lev = "off"
+        surfaces, rho = None, freestream_g = None, wake = None, core = None, core_radius_m = None,
+        core_growth = None, eddy_viscosity_coefficient = None, kinematic_viscosity = None,
+        bound_core_radius_m = None, wake_max_rows = None, lev = None
     ))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         surfaces: Vec<SurfaceMesh>,
-        rho: f64,
+        rho: Option<f64>,
         freestream_g: Option<PyReadonlyArray1<'_, f64>>,
-        wake: &str,
-        core: &str,
-        core_radius_m: f64,
-        core_growth: &str,
-        eddy_viscosity_coefficient: f64,
-        kinematic_viscosity: f64,
-        bound_core_radius_m: f64,
+        wake: Option<&str>,
+        core: Option<&str>,
+        core_radius_m: Option<f64>,
+        core_growth: Option<&str>,
+        eddy_viscosity_coefficient: Option<f64>,
+        kinematic_viscosity: Option<f64>,
+        bound_core_radius_m: Option<f64>,
         wake_max_rows: Option<usize>,
-        lev: &str,
+        lev: Option<&str>,
     ) -> PyResult<Self> {
-        let options = SolverOptions {
-            rho,
-            freestream_g: match freestream_g {
-                Some(a) => vec3("freestream_g", &a)?,
-                None => Vec3::zeros(),
-            },
-            wake: parse_wake(wake)?,
-            core: parse_core(core)?,
-            core_radius_m,
-            core_growth: parse_growth(core_growth, eddy_viscosity_coefficient)?,
-            kinematic_viscosity,
-            bound_core_radius_m,
-            wake_max_rows,
-            lev: parse_lev(lev)?,
+        let mut options = SolverOptions::default();
+        if let Some(v) = rho {
+            options.rho = v;
+        }
+        if let Some(a) = freestream_g {
+            options.freestream_g = vec3("freestream_g", &a)?;
+        }
+        if let Some(name) = wake {
+            options.wake = parse_wake(name)?;
+        }
+        if let Some(name) = core {
+            options.core = parse_core(name)?;
+        }
+        if let Some(v) = core_radius_m {
+            options.core_radius_m = v;
+        }
+        let delta = match options.core_growth {
+            CoreGrowth::LambOseen {
+                eddy_viscosity_coefficient: d,
+            } => d,
+            CoreGrowth::Constant => 1.0,
         };
+        let delta = eddy_viscosity_coefficient.unwrap_or(delta);
+        options.core_growth = match core_growth {
+            Some(name) => parse_growth(name, delta)?,
+            None => match options.core_growth {
+                CoreGrowth::LambOseen { .. } => CoreGrowth::LambOseen {
+                    eddy_viscosity_coefficient: delta,
+                },
+                other => other,
+            },
+        };
+        if let Some(v) = kinematic_viscosity {
+            options.kinematic_viscosity = v;
+        }
+        if let Some(v) = bound_core_radius_m {
+            options.bound_core_radius_m = v;
+        }
+        if let Some(n) = wake_max_rows {
+            options.wake_max_rows = if n == 0 { None } else { Some(n) };
+        }
+        if let Some(name) = lev {
+            options.lev = parse_lev(name)?;
+        }
         let meshes = surfaces.into_iter().map(|s| s.inner).collect();
         let inner = solver::UvlmSolver::new(meshes, options).map_err(to_pyerr)?;
         Ok(Self { inner })
+    }
+
+    /// The options in force, as a dict of named values.
+    fn options<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let o = self.inner.options();
+        let d = PyDict::new(py);
+        d.set_item("rho", o.rho)?;
+        d.set_item("freestream_g", o.freestream_g.as_slice().to_vec())?;
+        d.set_item(
+            "wake",
+            match o.wake {
+                WakeModel::Free => "free",
+                WakeModel::Prescribed => "prescribed",
+            },
+        )?;
+        d.set_item("core", format!("{:?}", o.core).to_lowercase())?;
+        d.set_item("core_radius_m", o.core_radius_m)?;
+        match o.core_growth {
+            CoreGrowth::Constant => d.set_item("core_growth", "constant")?,
+            CoreGrowth::LambOseen {
+                eddy_viscosity_coefficient,
+            } => {
+                d.set_item("core_growth", "lamb-oseen")?;
+                d.set_item("eddy_viscosity_coefficient", eddy_viscosity_coefficient)?;
+            }
+        }
+        d.set_item("kinematic_viscosity", o.kinematic_viscosity)?;
+        d.set_item("bound_core_radius_m", o.bound_core_radius_m)?;
+        d.set_item("wake_max_rows", o.wake_max_rows.unwrap_or(0))?;
+        d.set_item(
+            "lev",
+            match o.lev {
+                LevModel::Off => "off",
+                LevModel::PolhamusSuctionAnalogy => "polhamus",
+            },
+        )?;
+        Ok(d)
     }
 
     /// Advance one step from t_n to t_n + dt. Row k of `origins_g` (K, 3), `rotations_g_local` (K, 3, 3),

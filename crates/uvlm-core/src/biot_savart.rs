@@ -134,6 +134,8 @@ pub struct Segments {
     pub gamma: Vec<f64>,
     /// Squared core radius (m²).
     pub rc2: Vec<f64>,
+    /// Start indices of segment groups (e.g. one per surface and per wake), see [`Segments::begin_group`].
+    pub group_starts: Vec<usize>,
 }
 
 impl Segments {
@@ -147,7 +149,34 @@ impl Segments {
             bz: Vec::with_capacity(n),
             gamma: Vec::with_capacity(n),
             rc2: Vec::with_capacity(n),
+            group_starts: Vec::new(),
         }
+    }
+    /// Start a new group at the current end. Each group is summed separately (in storage order, fixed lanes) and
+    /// the group sums are then added in an order that depends only on their values ([`order_free_sum`]). So a
+    /// configuration and its mirror image, whose groups are each other's mirror images in a different order, give
+    /// exactly mirrored velocities: this is what keeps a left/right wing pair symmetric to the last bit.
+    pub fn begin_group(&mut self) {
+        if self.group_starts.last() != Some(&self.len()) {
+            self.group_starts.push(self.len());
+        }
+    }
+    /// Segment index ranges of the groups (one range covering everything when no group was started).
+    pub fn group_ranges(&self) -> Vec<std::ops::Range<usize>> {
+        let n = self.len();
+        let mut starts: Vec<usize> = self.group_starts.iter().copied().filter(|&s| s < n).collect();
+        if starts.first() != Some(&0) {
+            starts.insert(0, 0);
+        }
+        starts.dedup();
+        let mut out = Vec::with_capacity(starts.len());
+        for (k, &a) in starts.iter().enumerate() {
+            let b = starts.get(k + 1).copied().unwrap_or(n);
+            if b > a {
+                out.push(a..b);
+            }
+        }
+        out
     }
     pub fn len(&self) -> usize {
         self.gamma.len()
@@ -166,8 +195,15 @@ impl Segments {
         self.gamma.push(gamma);
         self.rc2.push(rc2);
     }
-    /// Append all segments of `other`.
+    /// Append all segments of `other`, keeping its groups (it starts a new group).
     pub fn extend_from(&mut self, other: &Segments) {
+        let off = self.len();
+        self.begin_group();
+        for g in &other.group_starts {
+            if off + g != *self.group_starts.last().unwrap_or(&usize::MAX) {
+                self.group_starts.push(off + g);
+            }
+        }
         self.ax.extend_from_slice(&other.ax);
         self.ay.extend_from_slice(&other.ay);
         self.az.extend_from_slice(&other.az);
@@ -201,17 +237,18 @@ fn kernel_scalar(core: VortexCore, s: &Segments, j: usize, x: f64, y: f64, z: f6
 }
 
 #[inline(always)]
-fn point_sum_core(core: VortexCore, s: &Segments, p: &Vec3) -> Vec3 {
-    let n = s.len();
+fn range_sum_core(core: VortexCore, s: &Segments, range: std::ops::Range<usize>, p: &Vec3) -> Vec3 {
     let (x, y, z) = (p.x, p.y, p.z);
     let mut sx = [0.0f64; LANES];
     let mut sy = [0.0f64; LANES];
     let mut sz = [0.0f64; LANES];
+    let start = range.start;
+    let n = range.end - start;
     let full = n / LANES * LANES;
     let mut j = 0;
     while j < full {
         for l in 0..LANES {
-            let (vx, vy, vz) = kernel_scalar(core, s, j + l, x, y, z);
+            let (vx, vy, vz) = kernel_scalar(core, s, start + j + l, x, y, z);
             sx[l] += vx;
             sy[l] += vy;
             sz[l] += vz;
@@ -219,7 +256,7 @@ fn point_sum_core(core: VortexCore, s: &Segments, p: &Vec3) -> Vec3 {
         j += LANES;
     }
     for (l, jj) in (full..n).enumerate() {
-        let (vx, vy, vz) = kernel_scalar(core, s, jj, x, y, z);
+        let (vx, vy, vz) = kernel_scalar(core, s, start + jj, x, y, z);
         sx[l] += vx;
         sy[l] += vy;
         sz[l] += vz;
@@ -231,13 +268,62 @@ fn point_sum_core(core: VortexCore, s: &Segments, p: &Vec3) -> Vec3 {
     )
 }
 
-/// Total velocity induced at one point by all segments, summed in a fixed order.
+/// Sum of a few numbers in an order that depends only on their multiset: by increasing magnitude, each run of
+/// equal magnitudes first summed by itself (exactly: ±a copies). The result is therefore the same for any
+/// permutation of the inputs and exactly negated when all inputs are negated.
+pub fn order_free_sum(vals: &mut [f64]) -> f64 {
+    vals.sort_by(|a, b| a.abs().total_cmp(&b.abs()));
+    let mut total = 0.0;
+    let mut k = 0;
+    while k < vals.len() {
+        let a = vals[k].abs();
+        let mut run = 0.0;
+        while k < vals.len() && vals[k].abs() == a {
+            run += vals[k].signum() * a;
+            k += 1;
+        }
+        total += run;
+    }
+    total
+}
+
+#[inline(always)]
+fn point_sum_core(core: VortexCore, s: &Segments, ranges: &[std::ops::Range<usize>], p: &Vec3) -> Vec3 {
+    if ranges.len() <= 1 {
+        return ranges
+            .first()
+            .map(|r| range_sum_core(core, s, r.clone(), p))
+            .unwrap_or_else(Vec3::zeros);
+    }
+    let mut xs = Vec::with_capacity(ranges.len());
+    let mut ys = Vec::with_capacity(ranges.len());
+    let mut zs = Vec::with_capacity(ranges.len());
+    for r in ranges {
+        let v = range_sum_core(core, s, r.clone(), p);
+        xs.push(v.x);
+        ys.push(v.y);
+        zs.push(v.z);
+    }
+    Vec3::new(
+        order_free_sum(&mut xs),
+        order_free_sum(&mut ys),
+        order_free_sum(&mut zs),
+    )
+}
+
+/// Total velocity induced at one point by all segments, summed in a fixed order (per group, see
+/// [`Segments::begin_group`]).
 pub fn point_velocity(core: VortexCore, segments: &Segments, p: &Vec3) -> Vec3 {
+    let ranges = segments.group_ranges();
+    point_velocity_ranges(core, segments, &ranges, p)
+}
+
+fn point_velocity_ranges(core: VortexCore, segments: &Segments, ranges: &[std::ops::Range<usize>], p: &Vec3) -> Vec3 {
     // Monomorphise the inner loop per core model so that the match is outside it.
     match core {
-        VortexCore::Vatistas2 => point_sum_core(VortexCore::Vatistas2, segments, p),
-        VortexCore::Scully => point_sum_core(VortexCore::Scully, segments, p),
-        VortexCore::Rankine => point_sum_core(VortexCore::Rankine, segments, p),
+        VortexCore::Vatistas2 => point_sum_core(VortexCore::Vatistas2, segments, ranges, p),
+        VortexCore::Scully => point_sum_core(VortexCore::Scully, segments, ranges, p),
+        VortexCore::Rankine => point_sum_core(VortexCore::Rankine, segments, ranges, p),
     }
 }
 
@@ -372,6 +458,17 @@ mod tests {
             let v = ring_velocity(&p, &corners, gamma, VortexCore::Vatistas2, 1e-6);
             assert!((v - dip).norm() < 1e-5 * dip.norm(), "{v:?} vs {dip:?}");
         }
+    }
+
+    #[test]
+    fn order_free_sum_is_permutation_and_sign_symmetric() {
+        let v = [1e-3, -2.5, 3.0, 1e16, -1e16, 2.5, 7.0e-17];
+        let mut a = v.to_vec();
+        let mut b: Vec<f64> = v.iter().rev().copied().collect();
+        let mut c: Vec<f64> = v.iter().map(|x| -x).collect();
+        let (sa, sb, sc) = (order_free_sum(&mut a), order_free_sum(&mut b), order_free_sum(&mut c));
+        assert_eq!(sa.to_bits(), sb.to_bits());
+        assert_eq!(sa.to_bits(), (-sc).to_bits());
     }
 
     #[test]

@@ -1,6 +1,7 @@
 //! Lifting-surface meshes and their vortex-ring lattice: planform builders with named spacings, validation of
 //! user meshes, and the derived ring geometry (Katz & Plotkin 2001, *Low-Speed Aerodynamics*, 2nd ed., §12.3 and
-//! §13.12: rings offset a quarter panel aft, collocation at the panel's three-quarter chord).
+//! §13.12: rings offset a quarter panel aft, collocation at the panel's three-quarter chord; the last ring ends on
+//! the trailing edge, see `wake`).
 //!
 //! Frame: everything here is in the surface's local frame; for a wing that is the wing frame w of docs/FRAMES.md
 //! (y_w along the span root → tip, x_w toward the leading edge, so the trailing edge is at smaller x_w;
@@ -203,7 +204,7 @@ pub struct SurfaceMesh {
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct LocalGeometry {
     /// Ring corner lattice (n_chord + 1) × (n_span + 1): row i < n_chord at the quarter chord of panel row i, row
-    /// n_chord a quarter of the last panel's chord behind the trailing edge.
+    /// n_chord on the trailing edge (where the wake attaches).
     pub ring_nodes: Vec<Vec3>,
     /// Collocation points (three-quarter chord, mid-span of each panel).
     pub collocation: Vec<Vec3>,
@@ -267,7 +268,7 @@ impl SurfaceMesh {
                 let d2 = p01 - p10;
                 let nv = d2.cross(&d1);
                 let area = 0.5 * nv.norm();
-                if !(area > 1e-12 * size2) {
+                if area.is_nan() || area <= 1e-12 * size2 {
                     return Err(UvlmError::geometry(
                         format!("panel (i={i}, j={j})"),
                         format!("zero area ({area:.3e} m²): coincident or collinear corners"),
@@ -320,10 +321,11 @@ impl SurfaceMesh {
         let mut ring_nodes = Vec::with_capacity(expected);
         for i in 0..=n_chord {
             for j in 0..=n_span {
+                // The last row is the trailing edge itself: see `wake` for why it is not a quarter panel aft.
                 let p = if i < n_chord {
                     at(i, j) + 0.25 * (at(i + 1, j) - at(i, j))
                 } else {
-                    at(i, j) + 0.25 * (at(i, j) - at(i - 1, j))
+                    at(i, j)
                 };
                 ring_nodes.push(p);
             }
@@ -355,8 +357,8 @@ impl SurfaceMesh {
         self.nodes_local[i * (self.n_span + 1) + j]
     }
 
-    /// Ring-corner lattice in the local frame, (n_chord+1) × (n_span+1); row n_chord is the trailing-edge ring's
-    /// rear segment, where the wake attaches.
+    /// Ring-corner lattice in the local frame, (n_chord+1) × (n_span+1); row n_chord is the trailing edge, where
+    /// the wake attaches.
     pub fn ring_nodes_local(&self) -> &[Vec3] {
         &self.geom.ring_nodes
     }
@@ -390,9 +392,13 @@ impl SurfaceMesh {
         &self.geom
     }
 
-    /// A mirrored copy in the sense of docs/FRAMES.md is the same local mesh: returned for clarity.
+    /// The mesh of the mirror-image surface in its own (right-handed) frame, per docs/FRAMES.md: the right wing's
+    /// frame is x_R = M x_L, y_R = M y_L, z_R = −M z_L, so its local nodes are the left's with z negated (identical
+    /// for a flat wing). Same node order, so panel (i, j) is the mirror of panel (i, j).
     pub fn mirrored(&self) -> Self {
-        self.clone()
+        let nodes = self.nodes_local.iter().map(|p| Vec3::new(p.x, p.y, -p.z)).collect();
+        // A valid mesh stays valid under a reflection (areas and angles are kept).
+        Self::from_nodes(self.n_chord, self.n_span, nodes).unwrap_or_else(|_| self.clone())
     }
 }
 
@@ -426,8 +432,8 @@ mod tests {
         // First ring row at the quarter chord of the first panel, collocation at its 3/4.
         assert!((m.ring_nodes_local()[0].x - (0.25 - 0.0625)).abs() < 1e-14);
         assert!((m.collocation_local()[0].x - (0.25 - 0.1875)).abs() < 1e-14);
-        // Wake attachment a quarter panel behind the TE.
-        assert!((m.ring_nodes_local()[4 * 6].x - (-0.75 - 0.0625)).abs() < 1e-14);
+        // Wake attachment on the trailing edge.
+        assert!((m.ring_nodes_local()[4 * 6].x + 0.75).abs() < 1e-14);
     }
 
     #[test]

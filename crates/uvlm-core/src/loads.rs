@@ -9,11 +9,12 @@
 //! frame moving with the panel gives Δp = p(−n) − p(+n) = −ρ (∂Γ/∂t + Q·∇Γ), Q the velocity of the air relative to
 //! the panel (free stream + induced − kinematic). The panel force is Δp A n.
 //!
-//! Leading-edge suction (thin-aerofoil theory; e.g. Katz & Plotkin §5.3, Garrick 1937 NACA Rep. 567): near the
-//! leading edge the sheet strength is γ ≈ C/√x, and the edge carries the force π ρ C²/4 per unit length, in the plane
-//! of the plate, toward the leading edge. C is fitted per strip to the cumulative circulation of the first two
-//! panels, Γ(x) = 2C√x + (2/3)D x^{3/2} (the first two terms of the flat-plate expansion), which removes the
-//! O(Δx/c) bias of a one-term fit.
+//! Leading-edge suction (thin-aerofoil theory, e.g. Katz & Plotkin §5.3; Garrick 1937, NACA Rep. 567): a thin plate
+//! carries at its leading edge an in-plane force toward the edge that the normal pressures cannot contain. In the
+//! lattice it is the in-plane part of the bound vortices' steady Kutta–Joukowski forces, ρ Γ (Q × l)·t, summed over
+//! each chordwise strip's spanwise vortices, t the in-plane unit vector normal to the strip's leading edge, pointing
+//! forward. It is applied at the middle of the strip's leading edge. The normal force of the two methods remains
+//! independent (pressures vs. vortex forces); their in-plane forces share this term.
 //!
 //! LEV (Polhamus 1966, NASA TN D-3767, leading-edge suction analogy; as used for insect wings in the extended UVLM of
 //! Nguyen, Han & Han 2016, J. Aircraft 53(6)): with the leading edge separated, the suction force is not lost but
@@ -57,48 +58,4 @@ pub struct StepLoads {
     pub step: usize,
     /// One entry per surface, in the order of construction.
     pub surfaces: Vec<SurfaceLoads>,
-}
-
-/// Leading-edge singularity coefficient C from the cumulative circulations `g1 = Γ(x1)`, `g2 = Γ(x2)` at distances
-/// x1 < x2 from the edge (two-term fit), or from `g1` alone when `g2` is `None`.
-pub(crate) fn edge_singularity(g1: f64, x1: f64, second: Option<(f64, f64)>) -> f64 {
-    match second {
-        Some((g2, x2)) if x2 > x1 && x1 > 0.0 => {
-            // [2√x1, (2/3)x1^1.5; 2√x2, (2/3)x2^1.5] [C; D] = [g1; g2]
-            let a11 = 2.0 * x1.sqrt();
-            let a12 = 2.0 / 3.0 * x1.powf(1.5);
-            let a21 = 2.0 * x2.sqrt();
-            let a22 = 2.0 / 3.0 * x2.powf(1.5);
-            (g1 * a22 - g2 * a12) / (a11 * a22 - a12 * a21)
-        }
-        _ if x1 > 0.0 => g1 / (2.0 * x1.sqrt()),
-        _ => 0.0,
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn edge_fit_recovers_flat_plate_expansion() {
-        // γ = 2 sqrt((1−x)/x) (U α = 1, c = 1): C = 2.
-        let g = |x: f64| {
-            let n = 20000;
-            let h = x / n as f64;
-            // ∫ 2 sqrt((1−s)/s) ds with s = u², ds = 2u du: ∫ 4 sqrt(1−u²) du over u in [0, √x]
-            let ux = x.sqrt();
-            (0..n)
-                .map(|k| {
-                    let u = (k as f64 + 0.5) * ux / n as f64;
-                    4.0 * (1.0 - u * u).sqrt() * ux / n as f64
-                })
-                .sum::<f64>()
-                + 0.0 * h
-        };
-        let c1 = edge_singularity(g(0.125), 0.125, None);
-        let c2 = edge_singularity(g(0.125), 0.125, Some((g(0.25), 0.25)));
-        assert!((c2 - 2.0).abs() < 0.01 * 2.0, "{c2}");
-        assert!((c1 - 2.0).abs() > (c2 - 2.0).abs());
-    }
 }

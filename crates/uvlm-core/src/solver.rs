@@ -19,7 +19,7 @@ use crate::biot_savart::{self, CoreGrowth, Segments, VortexCore};
 use crate::error::{check_finite, check_positive, Result, UvlmError};
 use crate::geometry::{check_finite_vec, RigidMotion, Vec3};
 use crate::lattice::SurfaceMesh;
-use crate::loads::{edge_singularity, LevModel, StepLoads, SurfaceLoads};
+use crate::loads::{LevModel, StepLoads, SurfaceLoads};
 use crate::wake::{self, SurfaceWake, WakeModel};
 use faer::linalg::solvers::Solve;
 use rayon::prelude::*;
@@ -35,8 +35,13 @@ pub struct SolverOptions {
     pub wake: WakeModel,
     /// Vortex-core model of the Biot–Savart kernel. Default [`VortexCore::Vatistas2`].
     pub core: VortexCore,
-    /// Initial (age 0) core radius of wake vortices (m), ≥ 0. Default 1e-3 m ≈ 5 % of the hawkmoth's mean chord
+    /// Initial (age 0) core radius of wake vortices (m), ≥ 0. Default 3.68e-3 m = 20 % of the hawkmoth's mean chord
     /// (18.4 mm); callers should set it from their chord (the Python side passes a fraction of the mean chord).
+    /// Chosen by the hover test (`tests/loads_and_wake.rs`): the wings sweep through their own wake every half
+    /// stroke, and a vortex passing a collocation point at the core distance induces ~Γ/(2π r_c); at 40 steps per
+    /// wingbeat a 5 % core blew up after ~3 wingbeats, 10 % grew 10× by wingbeat 10, 15 % stayed bounded with 29 %
+    /// beat-to-beat scatter, 20 % with 14 %; the mean vertical force moved 2 % between 15 and 20 %. Linear cases
+    /// (Wagner, Theodorsen, steady lift) are insensitive to it.
     pub core_radius_m: f64,
     /// Growth of the wake core radius with age. Default Lamb–Oseen/Squire with δ = 1 (laminar diffusion).
     pub core_growth: CoreGrowth,
@@ -45,7 +50,9 @@ pub struct SolverOptions {
     /// Guard core radius (m) of bound segments seen from surface points, ≥ 0. Default 1e-7 m.
     pub bound_core_radius_m: f64,
     /// Maximum number of free wake rows per surface (the attached row not counted); the oldest rows are dropped.
-    /// `None`: unbounded. Default `Some(240)` (three wingbeats at 80 steps per wingbeat).
+    /// `None`: unbounded. Default `Some(80)`: two wingbeats at 40 steps per wingbeat (callers should set it from
+    /// their wingbeats × steps per wingbeat). In hover a longer free wake piles up under the wings and the solution
+    /// drifts (a 240-row wake with a 10 % core grew to 20× the force in 8 wingbeats).
     pub wake_max_rows: Option<usize>,
     /// Leading-edge vortex model. Default [`LevModel::Off`] (plain potential-flow UVLM).
     pub lev: LevModel,
@@ -58,11 +65,11 @@ impl Default for SolverOptions {
             freestream_g: Vec3::zeros(),
             wake: WakeModel::Free,
             core: VortexCore::Vatistas2,
-            core_radius_m: 1e-3,
+            core_radius_m: 3.68e-3,
             core_growth: CoreGrowth::default(),
             kinematic_viscosity: 1.46e-5,
             bound_core_radius_m: 1e-7,
-            wake_max_rows: Some(240),
+            wake_max_rows: Some(80),
             lev: LevModel::Off,
         }
     }
@@ -332,8 +339,8 @@ impl UvlmSolver {
         let stage = |what: &str| format!("step {step} (t = {t_now:.6e} s): {what}");
 
         // (1) place
-        for k in 0..ns {
-            self.placed[k] = place(&self.surfaces[k], &motions[k]);
+        for ((placed, surface), motion) in self.placed.iter_mut().zip(&self.surfaces).zip(motions) {
+            *placed = place(surface, motion);
         }
         self.poses = motions.to_vec();
         // (2) crossings
@@ -342,12 +349,18 @@ impl UvlmSolver {
                 for line in self.wakes[w].lines.iter_mut() {
                     let Some(old) = &line.nodes_prev else { continue };
                     for (x, xo) in line.nodes.iter_mut().zip(old) {
+                        let mut first: Option<(f64, Vec3)> = None;
                         for s in 0..ns {
-                            if let Some(fixed) =
+                            if let Some((t, fixed)) =
                                 wake::uncross(&self.surfaces[s], &self.bboxes[s], &prev[s], &motions[s], xo, x)
                             {
-                                *x = fixed;
+                                if first.is_none_or(|(tb, _)| t < tb) {
+                                    first = Some((t, fixed));
+                                }
                             }
+                        }
+                        if let Some((_, fixed)) = first {
+                            *x = fixed;
                         }
                     }
                 }
@@ -357,8 +370,13 @@ impl UvlmSolver {
         let dt_prev = self.last_dt.unwrap_or(dt);
         for k in 0..ns {
             let s = &self.surfaces[k];
-            let a: Vec<Vec3> = self.placed[k].rings[s.n_chord * (s.n_span + 1)..].to_vec();
-            self.wakes[k].begin_step(&a, dt_prev);
+            let ns1 = s.n_span + 1;
+            let a: Vec<Vec3> = self.placed[k].rings[s.n_chord * ns1..].to_vec();
+            let nodes = &self.placed[k].nodes;
+            let te_edge: Vec<Vec3> = (0..ns1)
+                .map(|j| nodes[s.n_chord * ns1 + j] - nodes[(s.n_chord - 1) * ns1 + j])
+                .collect();
+            self.wakes[k].begin_step(&a, &te_edge, dt_prev);
         }
         // (4) influence matrix and RHS
         let n = self.offsets[ns];
@@ -414,12 +432,11 @@ impl UvlmSolver {
         let mut rhs = faer::Mat::<f64>::zeros(n, 1);
         {
             let mut i = 0;
-            for k in 0..ns {
-                for p in 0..self.surfaces[k].n_panels() {
+            for (surface, motion) in self.surfaces.iter().zip(motions) {
+                for _ in 0..surface.n_panels() {
                     let (c, nrm) = colloc[i];
-                    let v = self.options.freestream_g + u_wake[i] - motions[k].velocity_at(&c);
+                    let v = self.options.freestream_g + u_wake[i] - motion.velocity_at(&c);
                     rhs[(i, 0)] = -nrm.dot(&v);
-                    let _ = p;
                     i += 1;
                 }
             }
@@ -432,9 +449,14 @@ impl UvlmSolver {
                 "non-finite influence coefficients or right-hand side",
             ));
         }
-        let lu = a.partial_piv_lu();
-        let x = lu.solve(&rhs);
-        let gamma: Vec<f64> = (0..n).map(|i| x[(i, 0)]).collect();
+        let gamma = match self.mirror_solve(&a_rows, &rhs) {
+            Some(g) => g,
+            None => {
+                let lu = a.partial_piv_lu();
+                let x = lu.solve(&rhs);
+                (0..n).map(|i| x[(i, 0)]).collect::<Vec<f64>>()
+            }
+        };
         if gamma.iter().any(|g| !g.is_finite()) {
             return Err(UvlmError::solver(
                 stage("linear solve"),
@@ -490,6 +512,67 @@ impl UvlmSolver {
         Ok(out)
     }
 
+    /// Exactly mirror-symmetric solve of a left/right pair. Surfaces are paired (k, l) when l's local mesh is k's
+    /// mirror image (z negated, see [`SurfaceMesh::mirrored`]); the computed system is then checked, bit for bit, to
+    /// have the structure of a mirror-symmetric state, A = [[P, Q], [Q, P]] and b = [c, −c] (Γ of a mirrored ring
+    /// is −Γ, its normal −M n). If every surface is paired and the check passes, (P − Q) x = c is solved and the
+    /// circulations are (x, −x): symmetric to the last bit, so round-off cannot seed an asymmetric free wake (which
+    /// it does otherwise: a 1e-16 difference from the LU grows by ~10³ per wingbeat in a flapping free wake).
+    /// Returns `None` (use the full LU) otherwise.
+    fn mirror_solve(&self, a_rows: &[f64], rhs: &faer::Mat<f64>) -> Option<Vec<f64>> {
+        let ns = self.surfaces.len();
+        if ns < 2 || ns % 2 != 0 {
+            return None;
+        }
+        let mut partner = vec![usize::MAX; ns];
+        for k in 0..ns {
+            if partner[k] != usize::MAX {
+                continue;
+            }
+            let mk = self.surfaces[k].mirrored();
+            let l =
+                (k + 1..ns).find(|&l| partner[l] == usize::MAX && self.surfaces[l].nodes_local == mk.nodes_local)?;
+            partner[k] = l;
+            partner[l] = k;
+        }
+        let n = self.offsets[ns];
+        let mut perm = vec![0usize; n];
+        let mut left = Vec::new();
+        for k in 0..ns {
+            let l = partner[k];
+            for p in 0..self.surfaces[k].n_panels() {
+                perm[self.offsets[k] + p] = self.offsets[l] + p;
+                if k < l {
+                    left.push(self.offsets[k] + p);
+                }
+            }
+        }
+        for i in 0..n {
+            // Value comparisons (±0 are equal), exact otherwise.
+            if rhs[(perm[i], 0)] != -rhs[(i, 0)] {
+                return None;
+            }
+            for j in 0..n {
+                if a_rows[perm[i] * n + perm[j]] != a_rows[i * n + j] {
+                    return None;
+                }
+            }
+        }
+        let m = left.len();
+        let c = faer::Mat::<f64>::from_fn(m, m, |r, q| {
+            let (i, j) = (left[r], left[q]);
+            a_rows[i * n + j] - a_rows[i * n + perm[j]]
+        });
+        let b = faer::Mat::<f64>::from_fn(m, 1, |r, _| rhs[(left[r], 0)]);
+        let x = c.partial_piv_lu().solve(&b);
+        let mut gamma = vec![0.0; n];
+        for (r, &i) in left.iter().enumerate() {
+            gamma[i] = x[(r, 0)];
+            gamma[perm[i]] = -x[(r, 0)];
+        }
+        Some(gamma)
+    }
+
     /// ∂Γ/∂t of the current circulations: BDF2 (variable step) with two previous steps, backward Euler with one,
     /// zero on the first step (no history: the first step's unsteady term is omitted).
     fn dgamma_dt(&self) -> Vec<f64> {
@@ -523,6 +606,7 @@ impl UvlmSolver {
             let nr = w.gamma.len().min(w.lines.len() - 1);
             let lines: Vec<&[Vec3]> = w.lines.iter().take(nr + 1).map(|l| l.nodes.as_slice()).collect();
             let gam: Vec<&[f64]> = w.gamma.iter().take(nr).map(|g| g.as_slice()).collect();
+            segs.begin_group();
             let rc2: Vec<f64> = w
                 .lines
                 .iter()
@@ -551,6 +635,7 @@ impl UvlmSolver {
             let mut lines: Vec<&[Vec3]> = (0..=s.n_chord).map(|i| &rings[i * ns1..(i + 1) * ns1]).collect();
             let mut gam: Vec<&[f64]> = (0..s.n_chord).map(|i| &g[i * s.n_span..(i + 1) * s.n_span]).collect();
             let mut rc2 = vec![rc2_wing; s.n_chord + 1];
+            segs.begin_group();
             if let Some(l0) = self.wakes[k].lines.front() {
                 lines.push(&l0.nodes);
                 gam.push(&g[(s.n_chord - 1) * s.n_span..]);
@@ -577,7 +662,8 @@ impl UvlmSolver {
         let mut all = self.bound_segments(self.options.bound_core_radius_m.powi(2));
         all.extend_from(free);
         // Load points: panel centres, then midpoints of the bound segments (KJ), per surface.
-        let mut kj_segs: Vec<Vec<(Vec3, Vec3, f64)>> = Vec::with_capacity(self.surfaces.len());
+        // (A, B, net Γ, strip j for the spanwise bound segments of the strip's panels)
+        let mut kj_segs: Vec<Vec<KjSegment>> = Vec::with_capacity(self.surfaces.len());
         for (k, s) in self.surfaces.iter().enumerate() {
             let ns1 = s.n_span + 1;
             let rings = &self.placed[k].rings;
@@ -598,7 +684,12 @@ impl UvlmSolver {
                         net = 0.0;
                     }
                     if net != 0.0 {
-                        list.push((rings[i * ns1 + j], rings[i * ns1 + j + 1], net));
+                        list.push((
+                            rings[i * ns1 + j],
+                            rings[i * ns1 + j + 1],
+                            net,
+                            (i < s.n_chord).then_some(j),
+                        ));
                     }
                 }
             }
@@ -606,7 +697,7 @@ impl UvlmSolver {
                 for j in 0..=s.n_span {
                     let net = (if j > 0 { gr(i, j - 1) } else { 0.0 }) - gr(i, j);
                     if net != 0.0 {
-                        list.push((rings[i * ns1 + j], rings[(i + 1) * ns1 + j], net));
+                        list.push((rings[i * ns1 + j], rings[(i + 1) * ns1 + j], net, None));
                     }
                 }
             }
@@ -615,7 +706,7 @@ impl UvlmSolver {
         let mut pts = Vec::new();
         for (k, p) in self.placed.iter().enumerate() {
             pts.extend_from_slice(&p.centres);
-            pts.extend(kj_segs[k].iter().map(|(a, b, _)| 0.5 * (a + b)));
+            pts.extend(kj_segs[k].iter().map(|(a, b, _, _)| 0.5 * (a + b)));
         }
         let u = biot_savart::induced_velocities(core, &all, &pts);
         let mut out = Vec::with_capacity(self.surfaces.len());
@@ -639,6 +730,7 @@ impl UvlmSolver {
             let mut l = SurfaceLoads::default();
             let mut strip_normal_force = vec![0.0; nsp];
             for i in 0..s.n_chord {
+                #[allow(clippy::needless_range_loop)] // j indexes several per-panel arrays and the strip array
                 for j in 0..nsp {
                     let p = i * nsp + j;
                     let c = pl.centres[p];
@@ -646,26 +738,54 @@ impl UvlmSolver {
                     let (ii, jj) = (i as isize, j as isize);
                     let cv = pl.chord_vec[p];
                     let sv = pl.span_vec[p];
-                    let chord_term = (gr(ii, jj) - gr(ii - 1, jj)) * q.dot(&cv) / cv.norm_squared();
+                    // Q·∇Γ on a possibly skewed panel: write the tangential part of Q in the (chord, span) edge
+                    // basis, Q_t = a·cv + b·sv (Gram system), then Q·∇Γ = a ΔΓ_chord + b ΔΓ_span, since ∇Γ·cv and
+                    // ∇Γ·sv are the jumps across the panel. (Katz & Plotkin's eq. 13.147 is the orthogonal case.)
+                    let (g11, g12, g22) = (cv.norm_squared(), cv.dot(&sv), sv.norm_squared());
+                    let (r1, r2) = (q.dot(&cv), q.dot(&sv));
+                    let det = g11 * g22 - g12 * g12;
+                    let (ca, cb) = ((r1 * g22 - r2 * g12) / det, (g11 * r2 - g12 * r1) / det);
+                    let d_chord = gr(ii, jj) - gr(ii - 1, jj);
+                    // Spanwise jump centred on the panel: half of each side leg, the whole leg at a free edge.
                     let wl = if j == 0 { 1.0 } else { 0.5 };
                     let wr = if j + 1 == nsp { 1.0 } else { 0.5 };
-                    let span_term = (wl * (gr(ii, jj) - gr(ii, jj - 1)) + wr * (gr(ii, jj + 1) - gr(ii, jj)))
-                        * q.dot(&sv)
-                        / sv.norm_squared();
-                    let dp = -rho * (dg[p] + chord_term + span_term);
+                    let d_span = wl * (gr(ii, jj) - gr(ii, jj - 1)) + wr * (gr(ii, jj + 1) - gr(ii, jj));
+                    // ∂[φ]/∂t with the panel-mean potential jump: ring i−1 covers the first quarter of panel i (its
+                    // vortex sits at the quarter chord), so the mean jump is ¾Γ_i + ¼Γ_{i−1}; using Γ_i alone adds
+                    // ρ(Δx/4)∂Γ_TE/∂t per strip (+4 % of the 2-D added mass at 8 panels; exact for the steady
+                    // flat-plate distribution with this correction).
+                    let dphi_dt = 0.75 * dg[p] + if i > 0 { 0.25 * dg[p - nsp] } else { 0.0 };
+                    let dp = -rho * (dphi_dt + ca * d_chord + cb * d_span);
                     self.delta_p[off + p] = dp;
                     let f = dp * s.areas()[p] * pl.normals[p];
                     strip_normal_force[j] += dp * s.areas()[p];
                     l.force_g += f;
                     l.moment_g += (c - pref).cross(&f);
                     // Added-mass (unsteady) part of the Kutta–Joukowski force, identical in both methods.
-                    let fu = -rho * dg[p] * s.areas()[p] * pl.normals[p];
+                    // (Σ over rings of ρ dΓ/dt × ring area, written per panel.)
+                    let fu = -rho * dphi_dt * s.areas()[p] * pl.normals[p];
                     l.force_kj_g += fu;
                     l.moment_kj_g += (c - pref).cross(&fu);
                 }
             }
-            // Leading-edge suction per strip.
-            let ns1 = nsp + 1;
+            // Kutta–Joukowski on bound segments; keep each strip's steady spanwise-vortex force for the suction.
+            let mut strip_kj = vec![Vec3::zeros(); nsp];
+            let ub = &u[q0 + np..q0 + np + kj_segs[k].len()];
+            for ((a, b, gnet, strip), ui) in kj_segs[k].iter().zip(ub) {
+                let mpt = 0.5 * (a + b);
+                let q = self.options.freestream_g + ui - m.velocity_at(&mpt);
+                let f = rho * gnet * q.cross(&(b - a));
+                l.force_kj_g += f;
+                l.moment_kj_g += (mpt - pref).cross(&f);
+                if let Some(j) = strip {
+                    strip_kj[*j] += f;
+                }
+            }
+            // Leading-edge suction per strip: the in-plane component, normal to the leading edge, of the strip's
+            // bound-vortex forces, which the normal pressure force cannot contain. (Fitting the edge singularity
+            // C of γ ≈ C/√x to the first panels' circulations and using π ρ C²/4 underestimates it by ~30 % for
+            // every chordwise panel count: the lumped vortex at the quarter panel does not reproduce the local
+            // integral of the singular sheet strength.)
             for j in 0..nsp {
                 let a = pl.nodes[j];
                 let b = pl.nodes[j + 1];
@@ -678,27 +798,14 @@ impl UvlmSolver {
                 }
                 let t = t / tn;
                 let m0 = 0.5 * (a + b);
-                let mid = |i: usize| 0.5 * (pl.nodes[i * ns1 + j] + pl.nodes[i * ns1 + j + 1]);
-                let x1 = (m0 - mid(1)).dot(&t);
-                let second = (s.n_chord >= 2).then(|| (g[nsp + j], (m0 - mid(2)).dot(&t)));
-                let cc = edge_singularity(g[j], x1, second);
-                let mag = 0.25 * std::f64::consts::PI * rho * cc * cc * le.norm();
+                let mag = strip_kj[j].dot(&t);
                 let fs = match self.options.lev {
                     LevModel::Off => mag * t,
-                    LevModel::PolhamusSuctionAnalogy => mag * strip_normal_force[j].signum() * n0,
+                    LevModel::PolhamusSuctionAnalogy => mag.abs() * strip_normal_force[j].signum() * n0,
                 };
                 l.suction_force_g += fs;
                 l.force_g += fs;
                 l.moment_g += (m0 - pref).cross(&fs);
-            }
-            // Kutta–Joukowski on bound segments.
-            let ub = &u[q0 + np..q0 + np + kj_segs[k].len()];
-            for ((a, b, gnet), ui) in kj_segs[k].iter().zip(ub) {
-                let mpt = 0.5 * (a + b);
-                let q = self.options.freestream_g + ui - m.velocity_at(&mpt);
-                let f = rho * gnet * q.cross(&(b - a));
-                l.force_kj_g += f;
-                l.moment_kj_g += (mpt - pref).cross(&f);
             }
             q0 += np + kj_segs[k].len();
             out.push(l);
@@ -747,6 +854,10 @@ impl UvlmSolver {
         Ok(())
     }
 }
+
+/// A bound segment for the Kutta–Joukowski sum: ends A and B (G), net circulation, and the chordwise strip whose
+/// spanwise vortex it is (None for chordwise legs).
+type KjSegment = (Vec3, Vec3, f64, Option<usize>);
 
 /// Move a surface's local geometry to G.
 fn place(s: &SurfaceMesh, m: &RigidMotion) -> Placed {

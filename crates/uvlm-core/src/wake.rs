@@ -6,16 +6,19 @@
 //! about the normal of the surface that shed them, as on the surface, see `lattice`); ages in s.
 //!
 //! Layout during a step of the solver (surface with `n_span` panels):
-//! * the *attachment line* A is the trailing-edge ring's rear segment (a quarter of the last panel behind the
-//!   trailing edge, Katz & Plotkin 2001 §13.12), owned by the surface;
+//! * the *attachment line* A is the trailing edge itself (the trailing-edge ring's rear segment); owned by the
+//!   surface. (Katz & Plotkin 2001 §13.12 put the rings' last segment a quarter panel behind the trailing edge; with
+//!   the implicit Kutta condition below that segment carries no net vorticity, so its position does not change a
+//!   steady solution, but it shifts all shed vorticity aft by Δx/4, an O(Δx) error that made the Theodorsen lift
+//!   amplitude at k = 0.5 converge at order ~0.5 from +20 % at 8 chordwise panels.)
 //! * material lines L_0, L_1, …, L_R (newest first), each `n_span + 1` nodes; the *attached ring* A → L_0 carries the
 //!   current trailing-edge circulation (an implicit Kutta condition: it is part of the unknowns, so A carries no
 //!   net vorticity), ring r between L_r and L_{r+1} carries the circulation shed `r + 1` steps ago.
 //!
-//! Shedding (second order): the vorticity shed during [t_n, t_{n+1}] is Γ_TE(t_{n+1}) − Γ_TE(t_n); it is placed on
-//! L_0, the material line that passed the attachment line at the half step t_{n+1/2}. To second order in dt that line
-//! is the midpoint of A(t_{n+1}) and the attachment points A(t_n) convected over dt, which is how L_0 is created at
-//! the start of each step. The first shed line (the starting vortex) is the convected attachment line itself.
+//! Shedding: the vorticity shed during [t_n, t_{n+1}] is Γ_TE(t_{n+1}) − Γ_TE(t_n); it occupies the newest wake
+//! panel, between A(t_{n+1}) and the attachment points of t_n convected over dt (P). It is lumped on the line
+//! L_0 = A + f (P − A), f = [`NEWEST_VORTEX_FRACTION`] (the panel's quarter point), created at the start of each
+//! step; from then on L_0 is a material line. The first shed line (the starting vortex) is P itself.
 //!
 //! Convection: Adams–Bashforth 2 on each node's velocity (variable-step form x += dt((1 + r/2)u_n − (r/2)u_{n−1}),
 //! r = dt_n/dt_{n−1}); a line's first move, with no velocity history, is explicit Euler (a one-off O(dt²) error).
@@ -24,7 +27,9 @@
 //! when the node's path, written in that frame from its previous position (previous pose) to its new position (new
 //! pose), intersects one of the surface's panels (each split into two triangles). Such a node is put back on the
 //! side it came from, at the intersection point plus [`CROSSING_OFFSET_FRACTION`] of the panel size (√area) along
-//! the panel normal. The circulation is untouched; the correction only stops a vortex from passing through a
+//! the panel normal. With several surfaces the first hit along the path (smallest path parameter, over all
+//! surfaces) is the one corrected, so the result does not depend on the order of the surfaces (which keeps a
+//! mirrored pair exactly symmetric); the corrected position is not tested again. The circulation is untouched; the correction only stops a vortex from passing through a
 //! surface, which potential flow forbids and which makes a free wake blow up in hover.
 
 use crate::biot_savart::Segments;
@@ -41,6 +46,17 @@ pub enum WakeModel {
     /// Wake nodes convect with the free stream only (a rigid, prescribed wake, as in linear theory).
     Prescribed,
 }
+
+/// Where the vorticity shed during the last step is lumped, as a fraction of the distance its material travelled
+/// from the trailing edge: the lumped-vortex (quarter-panel) rule applied to the newest wake panel, the same rule that
+/// puts each bound vortex at its panel's quarter chord; Katz & Plotkin 2001 §13.12 recommend 0.2–0.3 of the step's
+/// travel. Measured on a 2-D strip (Theodorsen plunge, k = 0.1–0.5, 8 chordwise panels, 40 steps per cycle): 0.25
+/// gives amplitude errors ≤ 1.4 % and phase ≤ 1.3°, 0.5 (the centroid of uniformly shed vorticity) gives 7–18 %.
+pub const NEWEST_VORTEX_FRACTION: f64 = 0.25;
+
+/// Minimum length of the newest wake panel behind the trailing edge, as a fraction of the last panel's chord (see
+/// [`SurfaceWake::begin_step`]). Inactive whenever the air leaves the trailing edge aft by more than this.
+pub const MIN_SHED_LENGTH_FRACTION: f64 = 0.25;
 
 /// Offset at which a wake node that would cross a panel is kept, as a fraction of that panel's size √area.
 /// Small enough not to disturb the wake's geometry, large compared with round-off.
@@ -77,13 +93,38 @@ impl SurfaceWake {
     }
 
     /// Create L_0 at the start of a step from the current attachment line (see the module documentation).
-    /// `dt_prev` is the previous time step.
-    pub fn begin_step(&mut self, attachment_g: &[Vec3], dt_prev: f64) {
+    /// `te_edge_g[j]` is the last chordwise panel edge at trailing-edge node j (pointing aft, its length the last
+    /// panel's chord); `dt_prev` is the previous time step.
+    ///
+    /// Guard: when the air at the trailing edge moves forward relative to the wing (at stroke reversal of a
+    /// flapping wing the trailing edge can run backward into its own shed vorticity), the convected attachment line
+    /// would lie over the wing and the attached ring would fold onto the surface, which makes the influence matrix
+    /// singular (seen as a 10³ jump of the circulation in hover). The newest panel is then kept at least
+    /// [`MIN_SHED_LENGTH_FRACTION`] of the last panel's chord behind the trailing edge, along that edge.
+    pub fn begin_step(&mut self, attachment_g: &[Vec3], te_edge_g: &[Vec3], dt_prev: f64) {
         if let Some(p) = self.pending.take() {
-            let nodes = attachment_g.iter().zip(&p).map(|(a, b)| 0.5 * (a + b)).collect();
+            let f = NEWEST_VORTEX_FRACTION;
+            let nodes = attachment_g
+                .iter()
+                .zip(&p)
+                .zip(te_edge_g)
+                .map(|((a, b), e)| {
+                    let mut d = b - a;
+                    let len = e.norm();
+                    if len > 0.0 {
+                        let aft = e / len;
+                        let min = MIN_SHED_LENGTH_FRACTION * len;
+                        let along = d.dot(&aft);
+                        if along < min {
+                            d += (min - along) * aft;
+                        }
+                    }
+                    a + f * d
+                })
+                .collect();
             self.lines.push_front(WakeLine {
                 nodes,
-                age: 0.5 * dt_prev,
+                age: f * dt_prev,
                 vel_prev: None,
                 nodes_prev: None,
             });
@@ -193,12 +234,15 @@ fn segment_triangle(p: &Vec3, q: &Vec3, a: &Vec3, b: &Vec3, c: &Vec3) -> Option<
     let inv = 1.0 / det;
     let s = p - a;
     let u = inv * s.dot(&h);
-    if !(0.0..=1.0).contains(&u) {
+    // Closed with a small tolerance: wake nodes are shed from mesh nodes, so their paths often run exactly along a
+    // panel edge, which round-off must not let slip between two panels.
+    const EPS: f64 = 1e-9;
+    if !(-EPS..=1.0 + EPS).contains(&u) {
         return None;
     }
     let qv = s.cross(&e1);
     let v = inv * d.dot(&qv);
-    if v < 0.0 || u + v > 1.0 {
+    if v < -EPS || u + v > 1.0 + EPS {
         return None;
     }
     let t = inv * e2.dot(&qv);
@@ -207,7 +251,7 @@ fn segment_triangle(p: &Vec3, q: &Vec3, a: &Vec3, b: &Vec3, c: &Vec3) -> Option<
 
 /// Keep a wake node from crossing a surface during the last step (see the module documentation). `old_g` is the
 /// node's position at the previous time, `new_g` its convected position; `pose_old`/`pose_new` the surface's poses.
-/// Returns the corrected position if the path crossed a panel.
+/// Returns the path parameter of the first hit and the corrected position if the path crossed a panel.
 pub(crate) fn uncross(
     mesh: &SurfaceMesh,
     bbox_local: &(Vec3, Vec3),
@@ -215,7 +259,7 @@ pub(crate) fn uncross(
     pose_new: &RigidMotion,
     old_g: &Vec3,
     new_g: &Vec3,
-) -> Option<Vec3> {
+) -> Option<(f64, Vec3)> {
     let p = pose_old.point_to_local(old_g);
     let q = pose_new.point_to_local(new_g);
     let (lo, hi) = bbox_local;
@@ -248,7 +292,7 @@ pub(crate) fn uncross(
     let hit = p + t * (q - p);
     let side = if (p - hit).dot(&n) >= 0.0 { 1.0 } else { -1.0 };
     let offset = CROSSING_OFFSET_FRACTION * mesh.areas()[k].sqrt();
-    Some(pose_new.point_to_g(&(hit + side * offset * n)))
+    Some((t, pose_new.point_to_g(&(hit + side * offset * n))))
 }
 
 /// Local bounding box of a mesh, padded by the crossing offset of its largest panel.
@@ -298,7 +342,7 @@ mod tests {
         // A node at z = +0.1 pushed to z = −0.1 through the plate at (−0.2, 0.5).
         let old = Vec3::new(-0.2, 0.5, 0.1);
         let new = Vec3::new(-0.2, 0.5, -0.1);
-        let fixed = uncross(&mesh, &bbox, &pose, &pose, &old, &new).expect("crossing detected");
+        let (_, fixed) = uncross(&mesh, &bbox, &pose, &pose, &old, &new).expect("crossing detected");
         assert!(fixed.z > 0.0 && fixed.z < 0.05, "{fixed:?}");
         assert!((fixed.x + 0.2).abs() < 1e-12 && (fixed.y - 0.5).abs() < 1e-12);
         // A node that stays on one side, or passes beside the plate, is untouched.
@@ -312,13 +356,14 @@ mod tests {
             &Vec3::new(0.0, 2.0, -0.1)
         )
         .is_none());
-        // The plate moving up through a resting node: the node stays below, in the plate's new position.
+        // The plate moving up through a resting node above it: the node is pushed ahead, kept above the plate at
+        // its new position, at the offset 0.05 √area = 0.025.
         let up = RigidMotion {
             origin_g: Vec3::new(0.0, 0.0, 0.2),
             ..RigidMotion::identity()
         };
         let node = Vec3::new(-0.2, 0.5, 0.1);
-        let fixed = uncross(&mesh, &bbox, &pose, &up, &node, &node).expect("crossing detected");
-        assert!(fixed.z < 0.2 && fixed.z > 0.15, "{fixed:?}");
+        let (_, fixed) = uncross(&mesh, &bbox, &pose, &up, &node, &node).expect("crossing detected");
+        assert!((fixed.z - 0.225).abs() < 1e-12, "{fixed:?}");
     }
 }

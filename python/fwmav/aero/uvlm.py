@@ -51,7 +51,7 @@ class UVLMModel(AeroModel):
         n_span: int = 10,
         wake: str = "free",
         wake_wingbeats: float = 2.0,
-        core_radius_chords: float = 0.05,
+        core_radius_chords: float = 0.20,
         core: str = "vatistas2",
         core_growth: str = "lamb-oseen",
         eddy_viscosity_coefficient: float = 1.0,

@@ -1,0 +1,240 @@
+//! Loads by pressure vs Kutta–Joukowski in unsteady motion, the LEV switch, the wake bound, surface crossing and a
+//! bounded free-wake hover.
+mod common;
+use common::*;
+use uvlm_core::geometry::{rot_y, RigidMotion, Vec3};
+use uvlm_core::lattice::{Planform, Spacing};
+use uvlm_core::loads::LevModel;
+use uvlm_core::solver::{SolverOptions, UvlmSolver};
+use uvlm_core::wake::WakeModel;
+
+/// Plunging AR 6 plate (k = 0.3, pitch 3°): pressure + suction and Kutta–Joukowski forces agree within 3 % of the
+/// force amplitude at every step of the second cycle (both include the same added-mass term, the quasi-steady parts
+/// are independent: pressure gradients vs vortex forces).
+#[test]
+fn plunging_wing_pressure_matches_kutta_joukowski() {
+    let mesh = rect_plate(6.0, 1.0, 6, 12, Spacing::Cosine);
+    let opts = SolverOptions {
+        wake: WakeModel::Free,
+        core_radius_m: 0.05,
+        ..prescribed_options(1.0)
+    };
+    let mut s = UvlmSolver::new(vec![mesh], opts).unwrap();
+    let (w, h0) = (0.6, 0.1);
+    let spc = 32;
+    let dt = 2.0 * std::f64::consts::PI / w / spc as f64;
+    let mut worst: f64 = 0.0;
+    let mut scale: f64 = 0.0;
+    let mut rows = Vec::new();
+    for n in 0..2 * spc {
+        let t = n as f64 * dt;
+        let m = RigidMotion {
+            origin_g: Vec3::new(0.0, 0.0, h0 * (w * t).sin()),
+            r_g_local: rot_y(-3f64.to_radians()),
+            v_origin_g: Vec3::new(0.0, 0.0, h0 * w * (w * t).cos()),
+            omega_g: Vec3::zeros(),
+        };
+        let l = s.step(&[m], dt, &[Vec3::new(0.0, 0.0, 0.0)]).unwrap();
+        if n >= spc {
+            let sl = l.surfaces[0];
+            rows.push((sl.force_g, sl.force_kj_g));
+            scale = scale.max(sl.force_kj_g.norm());
+        }
+    }
+    for (f, fk) in rows {
+        worst = worst.max((f - fk).norm() / scale);
+    }
+    println!("max |F_pressure − F_KJ| / max |F| = {worst:.4}");
+    assert!(worst < 0.03, "{worst}");
+}
+
+/// The Polhamus switch: at 15° the suction is rotated normal to the plate, raising the lift by the suction
+/// magnitude times cos α (Polhamus 1966) and removing the in-plane suction; off, the result is the potential flow.
+#[test]
+fn lev_suction_analogy_adds_normal_force() {
+    let alpha = 15f64.to_radians();
+    let mesh = rect_plate(2.0, 1.0, 6, 10, Spacing::Cosine);
+    let mk = |lev| {
+        let mut s = UvlmSolver::new(
+            vec![mesh.clone()],
+            SolverOptions {
+                lev,
+                core_growth: uvlm_core::biot_savart::CoreGrowth::Constant,
+                ..prescribed_options(1.0)
+            },
+        )
+        .unwrap();
+        let m = [pitched(alpha)];
+        s.step(&m, 2000.0, &[Vec3::zeros()]).unwrap();
+        s.step(&m, 2000.0, &[Vec3::zeros()]).unwrap().surfaces[0]
+    };
+    let off = mk(LevModel::Off);
+    let on = mk(LevModel::PolhamusSuctionAnalogy);
+    let n = Vec3::new(-alpha.sin(), 0.0, alpha.cos()); // plate normal in G (nose up tilts it aft)
+    let suction = off.suction_force_g.norm();
+    println!(
+        "lift off {:.4} on {:.4}, suction {suction:.4}",
+        off.force_g.z, on.force_g.z
+    );
+    assert!(suction > 0.0);
+    assert!(
+        (on.suction_force_g.normalize() - n).norm() < 1e-9,
+        "rotated to the normal"
+    );
+    assert!((on.suction_force_g.norm() - suction).abs() < 1e-12 * suction);
+    assert!(on.force_g.z > off.force_g.z);
+    assert_eq!(
+        on.force_kj_g, off.force_kj_g,
+        "the Kutta–Joukowski check is the attached-flow value"
+    );
+}
+
+/// With `wake_max_rows` the number of rows (attached + free) stops growing at max + 1.
+#[test]
+fn wake_bound_caps_rows() {
+    let mesh = rect_plate(2.0, 0.5, 2, 4, Spacing::Uniform);
+    let opts = SolverOptions {
+        wake_max_rows: Some(10),
+        core_radius_m: 0.02,
+        ..prescribed_options(1.0)
+    };
+    let mut s = UvlmSolver::new(vec![mesh], opts).unwrap();
+    let mut rows = Vec::new();
+    for _ in 0..30 {
+        s.step(&[pitched(0.05)], 0.05, &[Vec3::zeros()]).unwrap();
+        rows.push(s.n_wake_rows(0).unwrap());
+    }
+    assert_eq!(rows[0], 0);
+    assert_eq!(rows[1], 2); // attached + starting ring
+    assert!(rows[12..].iter().all(|&r| r == 11), "{rows:?}");
+    assert_eq!(s.wake_nodes_g(0).unwrap().len(), 12 * 5);
+    assert_eq!(s.wake_circulations(0).unwrap().len(), 11 * 4);
+    s.reset();
+    assert_eq!(s.step_count(), 0);
+    assert_eq!(s.n_wake_rows(0).unwrap(), 0);
+}
+
+/// A plate sheds a wake while moving forward in still air (prescribed wake: nodes stay where shed), dives, flies
+/// back under its wake and climbs through it. No wake node of the sheet (G z = 0, which would sit 0.2 below the
+/// plate had it been crossed) may end below the plate inside its footprint: the plate pushes those nodes ahead of it
+/// instead of passing through them (module `wake`, surface crossing). Nodes shed while flying back at z = −0.2 are
+/// 0.4 below the plate and never crossed.
+#[test]
+fn wake_nodes_do_not_cross_the_plate() {
+    let mesh = Planform::from_chord(vec![-0.5, 0.5], &[0.4, 0.4], 0.25)
+        .unwrap()
+        .mesh(2, 4, Spacing::Uniform, Spacing::Uniform)
+        .unwrap();
+    let opts = SolverOptions {
+        wake: WakeModel::Prescribed,
+        core_radius_m: 0.02,
+        wake_max_rows: None,
+        ..SolverOptions::default()
+    };
+    let mut s = UvlmSolver::new(vec![mesh], opts).unwrap();
+    let dt = 0.02;
+    let mut pos = Vec3::zeros();
+    let mut path: Vec<Vec3> = Vec::new();
+    for _ in 0..40 {
+        path.push(Vec3::new(1.0, 0.0, 0.0)); // forward at 1 m/s: wake sheet at z = 0 over x in [−0.3, 0.5]
+    }
+    for _ in 0..10 {
+        path.push(Vec3::new(0.0, 0.0, -1.0)); // dive to z = −0.2
+    }
+    for _ in 0..30 {
+        path.push(Vec3::new(-1.0, 0.0, 0.0)); // back under the sheet
+    }
+    for _ in 0..20 {
+        path.push(Vec3::new(0.0, 0.0, 1.0)); // climb through it to z = +0.2
+    }
+    let r = rot_y(-0.1);
+    let mut pose = RigidMotion::identity();
+    for v in path {
+        pose = RigidMotion {
+            origin_g: pos,
+            r_g_local: r,
+            v_origin_g: v,
+            omega_g: Vec3::zeros(),
+        };
+        s.step(&[pose], dt, &[Vec3::zeros()]).unwrap();
+        pos += v * dt;
+    }
+    // `pose` is the plate's pose at the last step, the one the wake was last checked against.
+    // The sheet: the oldest 41 wake lines (starting vortex + the 40 forward steps), 5 nodes each; rows are newest
+    // first. (Lines shed while flying back lie in the plate's own plane, where "above" is not defined.)
+    let nodes = s.wake_nodes_g(0).unwrap();
+    let sheet = &nodes[nodes.len() - 41 * 5..];
+    let mut inside = 0;
+    for p in sheet {
+        let q = pose.point_to_local(p);
+        // Interior of the footprint: a node pushed along the normal of the (pitched) plate drifts along it and may
+        // slide off an edge, which is legitimate.
+        if q.x > -0.3 && q.x < 0.08 && q.y.abs() < 0.5 && q.z.abs() < 0.3 {
+            assert!(q.z > 0.0, "wake node below the plate after the climb: {q:?}");
+            inside += 1;
+        }
+    }
+    println!("{inside} wake nodes over the plate, all above it");
+    assert!(inside > 10);
+}
+
+/// Hover of a hawkmoth-sized wing pair (R = 48.5 mm, c̄ = 18.4 mm, 26 Hz, sweep ±60°, angle of attack 45° at
+/// mid-stroke, 90° at reversal) with the free wake at the defaults (core 3.68 mm = 20 % of c̄ with Lamb–Oseen
+/// growth, 80 wake rows = 2 wingbeats at 40 steps per wingbeat): over 10 wingbeats every load is finite, the pair
+/// stays exactly mirror-symmetric, and the wingbeat-mean vertical force stays bounded (every beat within a factor 2
+/// of the mean of beats 2–10). The wings sweep back through their own wake every half stroke, so the free wake is
+/// chaotic: measured beat-to-beat scatter 14 % (max deviation from the mean, 22.7 mN). Measured by hand: with a 15 %
+/// core 22.2 mN and 29 % scatter; 10 % grew to 200 mN by beat 10 (40 steps/beat) and 5 % blew up after ~3 beats.
+#[test]
+fn hawkmoth_hover_free_wake_stays_bounded() {
+    let (r, c) = (0.0485, 0.0184);
+    let mesh = Planform::from_chord(vec![0.004, r], &[c, c], 0.25)
+        .unwrap()
+        .mesh(3, 6, Spacing::Uniform, Spacing::HalfCosineTip)
+        .unwrap();
+    let mut s = UvlmSolver::new(vec![mesh.clone(), mesh.mirrored()], SolverOptions::default()).unwrap();
+    let f = 26.0;
+    let w = 2.0 * std::f64::consts::PI * f;
+    let spb = 40;
+    let dt = 1.0 / f / spb as f64;
+    let mut beats = vec![0.0; 10];
+    for n in 0..10 * spb {
+        let t = n as f64 * dt;
+        // Sweep φ about z_G (horizontal stroke plane); rotation α about the span so that the leading edge always
+        // leads: α = −π/2 − (π/4) cos ωt.
+        use uvlm_core::geometry::rot_z;
+        let phi = 1.05 * (w * t).sin();
+        let dphi = 1.05 * w * (w * t).cos();
+        let al = -std::f64::consts::FRAC_PI_2 - std::f64::consts::FRAC_PI_4 * (w * t).cos();
+        let dal = std::f64::consts::FRAC_PI_4 * w * (w * t).sin();
+        let rr = rot_z(phi) * rot_y(al);
+        let omega = dphi * Vec3::z() + dal * (rot_z(phi) * Vec3::y());
+        let left = RigidMotion {
+            origin_g: Vec3::zeros(),
+            r_g_local: rr,
+            v_origin_g: Vec3::zeros(),
+            omega_g: omega,
+        };
+        let l = s
+            .step(&[left, mirrored(&left)], dt, &[Vec3::zeros(), Vec3::zeros()])
+            .unwrap();
+        for sl in &l.surfaces {
+            assert!(sl.force_g.iter().chain(sl.moment_g.iter()).all(|x| x.is_finite()));
+        }
+        assert_eq!(l.surfaces[0].force_g.y, -l.surfaces[1].force_g.y, "mirror symmetry");
+        beats[n / spb] += (l.surfaces[0].force_g.z + l.surfaces[1].force_g.z) / spb as f64;
+    }
+    let mean = beats[1..].iter().sum::<f64>() / 9.0;
+    let scatter = beats[1..].iter().map(|x| (x - mean).abs()).fold(0.0, f64::max) / mean.abs();
+    println!(
+        "wingbeat-mean vertical force (mN): {:?}; mean of beats 2–10 {:.2} mN, max deviation {:.1} %",
+        beats
+            .iter()
+            .map(|x| (x * 1e3 * 100.0).round() / 100.0)
+            .collect::<Vec<_>>(),
+        mean * 1e3,
+        scatter * 100.0
+    );
+    assert!(mean > 0.0, "a hovering stroke gives upward force");
+    assert!(beats.iter().all(|b| *b > 0.0 && *b < 2.0 * mean), "bounded: {beats:?}");
+}

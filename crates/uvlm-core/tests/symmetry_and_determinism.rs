@@ -1,0 +1,109 @@
+//! A mirrored left/right wing pair gives symmetric loads, and results do not depend on the number of threads.
+mod common;
+use common::*;
+use uvlm_core::geometry::Vec3;
+use uvlm_core::lattice::{Planform, Spacing};
+use uvlm_core::loads::StepLoads;
+use uvlm_core::solver::{SolverOptions, UvlmSolver};
+use uvlm_core::wake::WakeModel;
+
+const FREQ: f64 = 2.0;
+
+fn pair_solver(wake: WakeModel) -> UvlmSolver {
+    let mesh = Planform::from_chord(vec![0.05, 1.05], &[0.3, 0.3], 0.25)
+        .unwrap()
+        .mesh(3, 6, Spacing::Uniform, Spacing::HalfCosineTip)
+        .unwrap();
+    let opts = SolverOptions {
+        freestream_g: Vec3::new(-1.0, 0.0, 0.0),
+        wake,
+        core_radius_m: 0.015,
+        wake_max_rows: Some(60),
+        ..SolverOptions::default()
+    };
+    UvlmSolver::new(vec![mesh.clone(), mesh.mirrored()], opts).unwrap()
+}
+
+fn run_pair(s: &mut UvlmSolver, steps_per_beat: usize, beats: usize) -> Vec<StepLoads> {
+    let w = 2.0 * std::f64::consts::PI * FREQ;
+    let dt = 1.0 / FREQ / steps_per_beat as f64;
+    (0..steps_per_beat * beats)
+        .map(|n| {
+            let left = flapping_left(n as f64 * dt, w, 0.6, 0.3);
+            s.step(&[left, mirrored(&left)], dt, &[Vec3::zeros(), Vec3::zeros()])
+                .unwrap()
+        })
+        .collect()
+}
+
+/// Side force, rolling and yawing moment of the pair about the symmetry plane. The solver keeps a mirrored pair
+/// symmetric to the last bit (mirror-equivariant kernel, order-free group sums, symmetric solve), so the bound is
+/// exact zero for both wake models; the issue asked for round-off (prescribed) and < 1e-6 of the lift over three
+/// wingbeats (free wake), which a plain LU misses by far here (its 1e-16 asymmetry grew to 1e-2 of the lift).
+fn check(loads: &[StepLoads], tol: f64) {
+    let scale = loads
+        .iter()
+        .map(|l| (l.surfaces[0].force_g.z + l.surfaces[1].force_g.z).abs())
+        .fold(0.0, f64::max);
+    assert!(scale > 0.0);
+    let mut worst: f64 = 0.0;
+    for l in loads {
+        let f = l.surfaces[0].force_g + l.surfaces[1].force_g;
+        let m = l.surfaces[0].moment_g + l.surfaces[1].moment_g;
+        let fk = l.surfaces[0].force_kj_g + l.surfaces[1].force_kj_g;
+        for v in [f.y, m.x, m.z, fk.y] {
+            worst = worst.max(v.abs() / scale);
+        }
+    }
+    println!("worst antisymmetric load / lift scale = {worst:.3e} (tolerance {tol:e})");
+    assert!(worst <= tol, "{worst}");
+}
+
+#[test]
+fn mirrored_pair_prescribed_wake_is_symmetric_to_round_off() {
+    let mut s = pair_solver(WakeModel::Prescribed);
+    let loads = run_pair(&mut s, 24, 2);
+    check(&loads, 0.0);
+}
+
+#[test]
+fn mirrored_pair_free_wake_stays_symmetric() {
+    let mut s = pair_solver(WakeModel::Free);
+    let loads = run_pair(&mut s, 24, 3);
+    check(&loads, 0.0);
+}
+
+/// The same free-wake run in a 1-thread and a 2-thread rayon pool: every output bit-identical.
+#[test]
+fn one_and_two_threads_are_bit_identical() {
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| {
+            let mut s = pair_solver(WakeModel::Free);
+            let loads = run_pair(&mut s, 16, 1);
+            let mut bits: Vec<u64> = Vec::new();
+            for l in &loads {
+                for sl in &l.surfaces {
+                    for v in [sl.force_g, sl.moment_g, sl.force_kj_g, sl.moment_kj_g] {
+                        bits.extend(v.iter().map(|x| x.to_bits()));
+                    }
+                }
+            }
+            for k in 0..2 {
+                bits.extend(
+                    s.wake_nodes_g(k)
+                        .unwrap()
+                        .iter()
+                        .flat_map(|p| p.iter().map(|x| x.to_bits()).collect::<Vec<_>>()),
+                );
+                bits.extend(s.circulations(k).unwrap().iter().map(|x| x.to_bits()));
+                bits.extend(s.panel_pressure_jump(k).unwrap().iter().map(|x| x.to_bits()));
+            }
+            bits
+        })
+    };
+    let one = run(1);
+    let two = run(2);
+    assert_eq!(one.len(), two.len());
+    assert!(one == two, "results differ between 1 and 2 threads");
+}

@@ -18,7 +18,13 @@ from fwmav.validation import CaseResult, case
 RHO = 1.225
 
 
-def steady_lift_slope(aspect_ratio: float, n_chord: int, n_span: int, alpha: float = math.radians(2.0)) -> float:
+def steady_lift_slope(
+    aspect_ratio: float,
+    n_chord: int,
+    n_span: int,
+    alpha: float = math.radians(2.0),
+    span_spacing: str = "half-cosine-tip",
+) -> float:
     """Lift slope (1/rad) of an elliptic flat wing pair (left + mirror) of aspect ratio ``aspect_ratio``.
 
     Steady state by marching with a prescribed wake and long steps: after 40 steps of 3 root chords the starting
@@ -28,9 +34,18 @@ def steady_lift_slope(aspect_ratio: float, n_chord: int, n_span: int, alpha: flo
 
     c0, u = 0.1, 10.0
     span = aspect_ratio * math.pi * c0 / 4.0  # elliptic: S = π b c0 / 4 and AR = b² / S
-    half = uvlm.SurfaceMesh.elliptic(span / 2.0, c0, n_chord, n_span)
+    half = uvlm.SurfaceMesh.elliptic(span / 2.0, c0, n_chord, n_span, span_spacing=span_spacing)
     fs = np.array([-u * math.cos(alpha), 0.0, u * math.sin(alpha)])
-    sim = uvlm.Simulation([half, half], freestream_G=fs, wake="prescribed", wake_max_rows=None)
+    # Potential theory: a vanishing vortex core (1e-6 root chords, no growth), or the cores of the trailing vortices
+    # would smear the tip vortex over the small tip panels and raise the lift.
+    sim = uvlm.Simulation(
+        [half, half],
+        freestream_G=fs,
+        wake="prescribed",
+        wake_max_rows=None,
+        core_radius_m=1e-6 * c0,
+        core_growth="constant",
+    )
     left = uvlm.Motion.fixed()
     right = uvlm.mirror_motion(left)
     for _ in range(40):
@@ -93,6 +108,49 @@ def _lift_slope_case(aspect_ratio: float, quick: bool) -> list[CaseResult]:
             "vortex-lattice lift converges at first order or better in the panel size",
         ),
     ]
+
+
+#: The reference vortex-lattice code of validation-targets.md (8 chordwise x 40 cosine spanwise panels over the span).
+REFERENCE_VLM_8X40 = {"rectangular": 4.276, "elliptic": 4.457}
+
+
+@case("lift_slope_reference_code", "steady lift slope at AR 6 against an independent vortex-lattice code (8 x 40)")
+def lift_slope_reference_code(quick: bool) -> list[CaseResult]:
+    from fwmav import uvlm
+
+    out = []
+    alpha, u, c0, ar = math.radians(2.0), 10.0, 0.1, 6.0
+    for kind, ref in REFERENCE_VLM_8X40.items():
+        if kind == "elliptic":
+            half = uvlm.SurfaceMesh.elliptic(ar * math.pi * c0 / 8.0, c0, 8, 20, span_spacing="half-cosine-tip")
+        else:
+            half = uvlm.SurfaceMesh.rectangular(ar * c0 / 2.0, c0, 8, 20, span_spacing="half-cosine-tip")
+        fs = np.array([-u * math.cos(alpha), 0.0, u * math.sin(alpha)])
+        sim = uvlm.Simulation(
+            [half, half],
+            freestream_G=fs,
+            wake="prescribed",
+            wake_max_rows=None,
+            core_radius_m=1e-6 * c0,
+            core_growth="constant",
+        )
+        left = uvlm.Motion.fixed()
+        for _ in range(40):
+            loads = sim.step([left, uvlm.mirror_motion(left)], 3.0 * c0 / u)
+        f = loads.force_G.sum(axis=0)
+        slope = (f[2] * math.cos(alpha) + f[0] * math.sin(alpha)) / (0.5 * RHO * u * u * 2 * half.area * alpha)
+        out.append(
+            CaseResult(
+                "lift_slope_reference_code",
+                f"{kind} AR 6 lift slope, 8x40 panels (1/rad)",
+                ref,
+                slope,
+                0.005,
+                "relative",
+                "same discretisation as the independent code; its planform sampling is not known exactly, hence 0.5 %",
+            )
+        )
+    return out
 
 
 @case("lift_slope_ar6", "steady lift slope of an elliptic AR 6 flat wing: convergence, Helmbold, lifting line")
@@ -172,3 +230,122 @@ def symmetry_pair(quick: bool) -> list[CaseResult]:
             "issue 2: below 1e-6 of the lift over three wingbeats with the free wake",
         ),
     ]
+
+
+# --- Unsteady 2-D limits: the mid-span strip of a very high aspect-ratio plate with a prescribed wake -------------
+
+PLATE_SPAN, PLATE_NC, PLATE_NS = 200.0, 8, 21  # chords; uniform spanwise panels, odd so a strip sits at mid-span
+
+
+def _plate_sim(freestream: np.ndarray):
+    from fwmav import uvlm
+
+    mesh = uvlm.SurfaceMesh.rectangular(PLATE_SPAN, 1.0, PLATE_NC, PLATE_NS)
+    sim = uvlm.Simulation(
+        [mesh],
+        freestream_G=freestream,
+        wake="prescribed",
+        wake_max_rows=None,
+        core_radius_m=1e-4,
+        core_growth="constant",
+    )
+    return mesh, sim
+
+
+def _strip_lift(sim, mesh) -> float:
+    """Lift (N, along z_G) of the mid-span chordwise strip from the panel pressure jumps."""
+    j = PLATE_NS // 2
+    normals = sim.solver.panel_normals_g(0)
+    return float(np.sum(sim.pressure_jump(0)[:, j] * mesh.areas[:, j] * normals[:, j, 2]))
+
+
+@case("wagner_impulsive_start", "impulsive start of an AR 200 plate: mid-span lift / steady lift against Wagner")
+def wagner_impulsive_start(quick: bool) -> list[CaseResult]:
+    from fwmav import uvlm
+
+    alpha = math.radians(1.0)
+    fs = np.array([-math.cos(alpha), 0.0, math.sin(alpha)])  # U = 1 m/s, chord 1 m
+    still = uvlm.Motion.fixed()
+    mesh, sim = _plate_sim(fs)
+    for _ in range(2):
+        sim.step([still], 2000.0)  # a 2000-chord wake: the steady state of linear theory
+    steady = _strip_lift(sim, mesh)
+    mesh, sim = _plate_sim(fs)
+    dt = 1.0 / PLATE_NC  # U dt = one panel chord
+    exact = {1.0: 0.6006, 2.0: 0.6693, 4.0: 0.7580, 10.0: 0.8750}
+    if quick:
+        exact.pop(10.0)
+    got: dict[float, float] = {}
+    for _ in range(int(max(exact) / 2.0 * PLATE_NC) + 1):
+        loads = sim.step([still], dt)
+        s = round(2.0 * loads.time, 9)  # s = U t / b, b = c / 2
+        if s in exact:
+            got[s] = _strip_lift(sim, mesh) / steady
+    note = "issue 2: within 3 % for s >= 1 (8 chordwise panels, U dt = panel chord; the s = 0 impulse excluded)"
+    return [
+        CaseResult("wagner_impulsive_start", f"L/L_steady at s = {s:g}", ref, got[s], 0.03, "relative", note)
+        for s, ref in exact.items()
+    ]
+
+
+#: Theodorsen pure plunge h = h0 e^{iωt}: |C_L| / (h0/b) and phase of C_L against h (deg), validation-targets.md.
+THEODORSEN_PLUNGE = {0.1: (0.528, 81.6), 0.2: (0.921, 83.1), 0.5: (1.904, 99.4)}
+
+
+def plunge_response(k: float, steps_per_cycle: int = 40, cycles: int = 3) -> tuple[float, float]:
+    """Amplitude over h0/b and phase (deg, lift against h positive down) of the mid-span lift coefficient of the
+    plate in harmonic plunge at reduced frequency k, fitted by least squares over the last cycle."""
+    from fwmav import uvlm
+
+    mesh, sim = _plate_sim(np.array([-1.0, 0.0, 0.0]))
+    b, h0 = 0.5, 0.02
+    w = k / b
+    dt = 2 * math.pi / w / steps_per_cycle
+    area = float(mesh.areas[:, PLATE_NS // 2].sum())
+    rows = []
+    for n in range(cycles * steps_per_cycle):
+        t = n * dt
+        motion = uvlm.Motion(
+            np.array([0.0, 0.0, -h0 * math.sin(w * t)]),
+            np.eye(3),
+            np.array([0.0, 0.0, -h0 * w * math.cos(w * t)]),
+            np.zeros(3),
+        )
+        sim.step([motion], dt)
+        if n >= (cycles - 1) * steps_per_cycle:
+            rows.append((math.sin(w * t), math.cos(w * t), _strip_lift(sim, mesh) / (0.5 * RHO * area)))
+    x = np.array(rows)
+    (a_sin, a_cos), *_ = np.linalg.lstsq(x[:, :2], x[:, 2], rcond=None)
+    return math.hypot(a_sin, a_cos) / (h0 / b), math.degrees(math.atan2(a_cos, a_sin))
+
+
+@case("theodorsen_plunge", "harmonic plunge of an AR 200 plate: lift amplitude and phase against Theodorsen")
+def theodorsen_plunge(quick: bool) -> list[CaseResult]:
+    out = []
+    for k, (amp_ref, phase_ref) in THEODORSEN_PLUNGE.items():
+        if quick and k != 0.2:
+            continue
+        amp, phase = plunge_response(k)
+        out.append(
+            CaseResult(
+                "theodorsen_plunge",
+                f"|C_L|/(h0/b) at k = {k}",
+                amp_ref,
+                amp,
+                0.05,
+                "relative",
+                "issue 2: amplitude within 5 % (8 chordwise panels, 40 steps per cycle)",
+            )
+        )
+        out.append(
+            CaseResult(
+                "theodorsen_plunge",
+                f"phase of C_L vs h at k = {k} (deg)",
+                phase_ref,
+                phase,
+                3.0,
+                "absolute",
+                "issue 2: phase within 3 deg",
+            )
+        )
+    return out

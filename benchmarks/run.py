@@ -4,10 +4,11 @@
 
 Figures (JSON keys):
 - ``kernel_interactions_per_s_1thread`` / ``_2threads``: the Rust regularised Biot–Savart kernel, segment–point
-  interactions per second, on random segments as in the C reference.
+  interactions per second, on random segments as in the C reference, with the C reference's law (Scully core,
+  eps^2 = r_c^2); ``..._vatistas2`` the same for the solver's default core (one more square root per interaction).
 - ``c_reference_interactions_per_s_1thread`` / ``_2threads`` and ``kernel_ratio_vs_c_reference``: the same kernel
   written in C (``shared/bench/biot_savart_limit.c``, compiled here with gcc -O3 -march=native -ffast-math -fopenmp)
-  and Rust/C at 2 threads (target >= 0.6).
+  and Rust/C at 2 threads (target >= 0.6); ``kernel_ratio_vs_c_reference_vatistas2`` Rust's default core over C.
 - ``step_speedup_vs_numpy``: one full UVLM step of a flapping wing pair with a wake, Rust over the straightforward
   numpy implementation in ``benchmarks/numpy_uvlm.py`` (target >= 20).
 - ``step_time_growth_bounded_wake``: step time at the end of a long run over the step time once the wake bound is
@@ -62,9 +63,15 @@ def bench_rust_kernel(n_points: int, n_segments: int, reps: int) -> dict[str, fl
 
     pts, a, b, g = random_segments(n_points, n_segments)
     out = {}
-    for threads in (1, 2):
-        t = best_of(lambda th=threads: _core.biot_savart_velocities(pts, a, b, g, 1e-5, threads=th), reps)
-        out[f"kernel_interactions_per_s_{threads}thread" + ("s" if threads > 1 else "")] = n_points * n_segments / t
+    # "scully" is the C reference's law (eps^2 = r_c^2 = 1e-10); "vatistas2", the solver's default, adds a third
+    # square root per interaction and is reported on its own.
+    for core, suffix in (("scully", ""), ("vatistas2", "_vatistas2")):
+        for threads in (1, 2):
+            t = best_of(
+                lambda th=threads, c=core: _core.biot_savart_velocities(pts, a, b, g, 1e-5, core=c, threads=th), reps
+            )
+            key = f"kernel_interactions_per_s_{threads}thread" + ("s" if threads > 1 else "") + suffix
+            out[key] = n_points * n_segments / t
     return out
 
 
@@ -114,6 +121,9 @@ def main(argv: list[str] | None = None) -> int:
     )
     results["kernel_ratio_vs_c_reference_1thread"] = (
         results["kernel_interactions_per_s_1thread"] / results["c_reference_interactions_per_s_1thread"]
+    )
+    results["kernel_ratio_vs_c_reference_vatistas2"] = (
+        results["kernel_interactions_per_s_2threads_vatistas2"] / results["c_reference_interactions_per_s_2threads"]
     )
     try:
         import step_bench

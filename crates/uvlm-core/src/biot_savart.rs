@@ -215,8 +215,13 @@ impl Segments {
     }
 }
 
-/// Kernel term of segment `j` at point (x, y, z): returns the velocity components per unit of Γ/(4π)·Γ already
-/// applied (i.e. the full velocity). Written on scalars so that the lane loop vectorises.
+/// Kernel term of segment `j` at point (x, y, z): the full velocity (Γ/(4π) applied). Written on scalars, every
+/// operation in the order of the SIMD kernel ([`avx2`]), so that both give the same bits.
+///
+/// r0·(r1/|r1| − r2/|r2|) is evaluated as ((r0·r1)|r2| − (r0·r2)|r1|)/(|r1||r2|) and folded into the one division
+/// by the core denominator: one division and two square roots (three for Vatistas) per interaction instead of seven
+/// divisions, the same law to round-off. The product of the three lengths is floored like the denominator, so a
+/// point on a segment end (where the cross product is exactly zero) still gives 0, not NaN.
 #[inline(always)]
 fn kernel_scalar(core: VortexCore, s: &Segments, j: usize, x: f64, y: f64, z: f64) -> (f64, f64, f64) {
     let (ax, ay, az) = (s.ax[j], s.ay[j], s.az[j]);
@@ -231,13 +236,17 @@ fn kernel_scalar(core: VortexCore, s: &Segments, j: usize, x: f64, y: f64, z: f6
     let l2 = r0x * r0x + r0y * r0y + r0z * r0z;
     let n1 = (r1x * r1x + r1y * r1y + r1z * r1z + LEN_FLOOR).sqrt();
     let n2 = (r2x * r2x + r2y * r2y + r2z * r2z + LEN_FLOOR).sqrt();
-    let d = r0x * (r1x / n1 - r2x / n2) + r0y * (r1y / n1 - r2y / n2) + r0z * (r1z / n1 - r2z / n2);
-    let k = s.gamma[j] * INV_4PI * d / denominator(core, c2, l2, s.rc2[j]);
+    let e1 = r0x * r1x + r0y * r1y + r0z * r1z;
+    let e2 = r0x * r2x + r0y * r2y + r0z * r2z;
+    let q = (n1 * n2 * denominator(core, c2, l2, s.rc2[j])).max(DENOM_FLOOR);
+    let k = s.gamma[j] * INV_4PI * (e1 * n2 - e2 * n1) / q;
     (k * cx, k * cy, k * cz)
 }
 
+/// Portable sum over one range of segments: segment `start + j` goes to lane j mod [`LANES`], lanes combined as
+/// (0 + 1) + (2 + 3).
 #[inline(always)]
-fn range_sum_core(core: VortexCore, s: &Segments, range: std::ops::Range<usize>, p: &Vec3) -> Vec3 {
+fn range_sum_portable(core: VortexCore, s: &Segments, range: std::ops::Range<usize>, p: &Vec3) -> Vec3 {
     let (x, y, z) = (p.x, p.y, p.z);
     let mut sx = [0.0f64; LANES];
     let mut sy = [0.0f64; LANES];
@@ -255,17 +264,167 @@ fn range_sum_core(core: VortexCore, s: &Segments, range: std::ops::Range<usize>,
         }
         j += LANES;
     }
-    for (l, jj) in (full..n).enumerate() {
-        let (vx, vy, vz) = kernel_scalar(core, s, start + jj, x, y, z);
+    add_tail(core, s, start + full..range.end, p, &mut sx, &mut sy, &mut sz);
+    combine_lanes(&sx, &sy, &sz)
+}
+
+/// The last `range.len() < LANES` segments of a range, into lanes 0, 1, … (shared by both kernels).
+#[inline(always)]
+fn add_tail(
+    core: VortexCore,
+    s: &Segments,
+    range: std::ops::Range<usize>,
+    p: &Vec3,
+    sx: &mut [f64; LANES],
+    sy: &mut [f64; LANES],
+    sz: &mut [f64; LANES],
+) {
+    for (l, jj) in range.enumerate() {
+        let (vx, vy, vz) = kernel_scalar(core, s, jj, p.x, p.y, p.z);
         sx[l] += vx;
         sy[l] += vy;
         sz[l] += vz;
     }
+}
+
+#[inline(always)]
+fn combine_lanes(sx: &[f64; LANES], sy: &[f64; LANES], sz: &[f64; LANES]) -> Vec3 {
     Vec3::new(
         (sx[0] + sx[1]) + (sx[2] + sx[3]),
         (sy[0] + sy[1]) + (sy[2] + sy[3]),
         (sz[0] + sz[1]) + (sz[2] + sz[3]),
     )
+}
+
+/// Explicit f64x4 kernel for x86-64 with AVX2, chosen at run time ([`simd_available`]). Lane l of the vector holds
+/// the same segments, and every lane performs the same IEEE operations in the same order (no FMA contraction: each
+/// `_mm256_mul_pd`/`_mm256_add_pd` rounds like its scalar twin; `sqrt` and `div` are correctly rounded in both), so
+/// its sums are bit-identical to [`range_sum_portable`]: a wheel gives the same numbers with and without AVX2, and
+/// the mirror equivariance of the scalar law carries over. (FMA was measured to gain nothing here: the kernel is
+/// bound by the divider unit, which executes the square roots and the division.)
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use super::{add_tail, combine_lanes, Segments, Vec3, VortexCore, DENOM_FLOOR, INV_4PI, LANES, LEN_FLOOR};
+    use std::arch::x86_64::*;
+
+    /// # Safety
+    /// The CPU must support AVX2 (checked by the caller with `is_x86_feature_detected!`).
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn range_sum(core: VortexCore, s: &Segments, range: std::ops::Range<usize>, p: &Vec3) -> Vec3 {
+        match core {
+            VortexCore::Vatistas2 => range_sum_core::<0>(s, range, p),
+            VortexCore::Scully => range_sum_core::<1>(s, range, p),
+            VortexCore::Rankine => range_sum_core::<2>(s, range, p),
+        }
+    }
+
+    /// `CORE`: 0 Vatistas n = 2, 1 Scully, 2 Rankine (a const parameter so that the choice is outside the loop).
+    #[target_feature(enable = "avx2")]
+    unsafe fn range_sum_core<const CORE: u8>(s: &Segments, range: std::ops::Range<usize>, p: &Vec3) -> Vec3 {
+        let (x, y, z) = (_mm256_set1_pd(p.x), _mm256_set1_pd(p.y), _mm256_set1_pd(p.z));
+        let len_floor = _mm256_set1_pd(LEN_FLOOR);
+        let den_floor = _mm256_set1_pd(DENOM_FLOOR);
+        let inv_4pi = _mm256_set1_pd(INV_4PI);
+        let (mut sx, mut sy, mut sz) = (_mm256_setzero_pd(), _mm256_setzero_pd(), _mm256_setzero_pd());
+        let start = range.start;
+        let full = start + (range.end - start) / LANES * LANES;
+        debug_assert!(range.end <= s.len() && s.ax.len() == s.len() && s.rc2.len() == s.len());
+        let mut j = start;
+        while j < full {
+            let ax = _mm256_loadu_pd(s.ax.as_ptr().add(j));
+            let ay = _mm256_loadu_pd(s.ay.as_ptr().add(j));
+            let az = _mm256_loadu_pd(s.az.as_ptr().add(j));
+            let bx = _mm256_loadu_pd(s.bx.as_ptr().add(j));
+            let by = _mm256_loadu_pd(s.by.as_ptr().add(j));
+            let bz = _mm256_loadu_pd(s.bz.as_ptr().add(j));
+            let (r1x, r1y, r1z) = (_mm256_sub_pd(x, ax), _mm256_sub_pd(y, ay), _mm256_sub_pd(z, az));
+            let (r2x, r2y, r2z) = (_mm256_sub_pd(x, bx), _mm256_sub_pd(y, by), _mm256_sub_pd(z, bz));
+            let cx = _mm256_sub_pd(_mm256_mul_pd(r1y, r2z), _mm256_mul_pd(r1z, r2y));
+            let cy = _mm256_sub_pd(_mm256_mul_pd(r1z, r2x), _mm256_mul_pd(r1x, r2z));
+            let cz = _mm256_sub_pd(_mm256_mul_pd(r1x, r2y), _mm256_mul_pd(r1y, r2x));
+            let c2 = dot(cx, cy, cz, cx, cy, cz);
+            let (r0x, r0y, r0z) = (_mm256_sub_pd(bx, ax), _mm256_sub_pd(by, ay), _mm256_sub_pd(bz, az));
+            let l2 = dot(r0x, r0y, r0z, r0x, r0y, r0z);
+            let n1 = _mm256_sqrt_pd(_mm256_add_pd(dot(r1x, r1y, r1z, r1x, r1y, r1z), len_floor));
+            let n2 = _mm256_sqrt_pd(_mm256_add_pd(dot(r2x, r2y, r2z, r2x, r2y, r2z), len_floor));
+            let e1 = dot(r0x, r0y, r0z, r1x, r1y, r1z);
+            let e2 = dot(r0x, r0y, r0z, r2x, r2y, r2z);
+            let rc2 = _mm256_loadu_pd(s.rc2.as_ptr().add(j));
+            let den = match CORE {
+                0 => {
+                    let a = _mm256_mul_pd(c2, c2);
+                    let b = _mm256_mul_pd(_mm256_mul_pd(_mm256_mul_pd(rc2, rc2), l2), l2);
+                    _mm256_sqrt_pd(_mm256_add_pd(a, b))
+                }
+                1 => _mm256_add_pd(c2, _mm256_mul_pd(rc2, l2)),
+                _ => _mm256_max_pd(c2, _mm256_mul_pd(rc2, l2)),
+            };
+            // `max_pd(v, floor)` returns the floor when v is NaN, as `f64::max` does.
+            let den = _mm256_max_pd(den, den_floor);
+            let q = _mm256_max_pd(_mm256_mul_pd(_mm256_mul_pd(n1, n2), den), den_floor);
+            let gamma = _mm256_loadu_pd(s.gamma.as_ptr().add(j));
+            let num = _mm256_sub_pd(_mm256_mul_pd(e1, n2), _mm256_mul_pd(e2, n1));
+            let k = _mm256_div_pd(_mm256_mul_pd(_mm256_mul_pd(gamma, inv_4pi), num), q);
+            sx = _mm256_add_pd(sx, _mm256_mul_pd(k, cx));
+            sy = _mm256_add_pd(sy, _mm256_mul_pd(k, cy));
+            sz = _mm256_add_pd(sz, _mm256_mul_pd(k, cz));
+            j += LANES;
+        }
+        let (mut lx, mut ly, mut lz) = ([0.0f64; LANES], [0.0f64; LANES], [0.0f64; LANES]);
+        _mm256_storeu_pd(lx.as_mut_ptr(), sx);
+        _mm256_storeu_pd(ly.as_mut_ptr(), sy);
+        _mm256_storeu_pd(lz.as_mut_ptr(), sz);
+        let core = match CORE {
+            0 => VortexCore::Vatistas2,
+            1 => VortexCore::Scully,
+            _ => VortexCore::Rankine,
+        };
+        add_tail(core, s, full..range.end, p, &mut lx, &mut ly, &mut lz);
+        combine_lanes(&lx, &ly, &lz)
+    }
+
+    /// (ax bx + ay by) + az bz, the order of the scalar kernel.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    unsafe fn dot(ax: __m256d, ay: __m256d, az: __m256d, bx: __m256d, by: __m256d, bz: __m256d) -> __m256d {
+        _mm256_add_pd(
+            _mm256_add_pd(_mm256_mul_pd(ax, bx), _mm256_mul_pd(ay, by)),
+            _mm256_mul_pd(az, bz),
+        )
+    }
+}
+
+/// Whether the AVX2 kernel is used on this machine (detected once at run time; the portable kernel otherwise).
+pub fn simd_available() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+#[inline]
+fn range_sum(core: VortexCore, s: &Segments, range: std::ops::Range<usize>, p: &Vec3, simd: bool) -> Vec3 {
+    #[cfg(target_arch = "x86_64")]
+    if simd {
+        assert!(
+            range.end <= s.len()
+                && [&s.ax, &s.ay, &s.az, &s.bx, &s.by, &s.bz, &s.rc2]
+                    .iter()
+                    .all(|v| v.len() == s.len())
+        );
+        // SAFETY: `simd` is only true when AVX2 was detected, and the assertion keeps the loads in bounds.
+        return unsafe { avx2::range_sum(core, s, range, p) };
+    }
+    let _ = simd;
+    match core {
+        VortexCore::Vatistas2 => range_sum_portable(VortexCore::Vatistas2, s, range, p),
+        VortexCore::Scully => range_sum_portable(VortexCore::Scully, s, range, p),
+        VortexCore::Rankine => range_sum_portable(VortexCore::Rankine, s, range, p),
+    }
 }
 
 /// Sum of a few numbers in an order that depends only on their multiset: by increasing magnitude, each run of
@@ -287,58 +446,66 @@ pub fn order_free_sum(vals: &mut [f64]) -> f64 {
     total
 }
 
-#[inline(always)]
-fn point_sum_core(core: VortexCore, s: &Segments, ranges: &[std::ops::Range<usize>], p: &Vec3) -> Vec3 {
-    if ranges.len() <= 1 {
-        return ranges
-            .first()
-            .map(|r| range_sum_core(core, s, r.clone(), p))
-            .unwrap_or_else(Vec3::zeros);
+/// Group sums for up to this many groups live on the stack (a step has one group per surface and per wake).
+const STACK_GROUPS: usize = 16;
+
+fn point_sum(core: VortexCore, s: &Segments, ranges: &[std::ops::Range<usize>], p: &Vec3, simd: bool) -> Vec3 {
+    match ranges {
+        [] => Vec3::zeros(),
+        [r] => range_sum(core, s, r.clone(), p, simd),
+        _ if ranges.len() <= STACK_GROUPS => {
+            let (mut xs, mut ys, mut zs) = ([0.0; STACK_GROUPS], [0.0; STACK_GROUPS], [0.0; STACK_GROUPS]);
+            for (g, r) in ranges.iter().enumerate() {
+                let v = range_sum(core, s, r.clone(), p, simd);
+                (xs[g], ys[g], zs[g]) = (v.x, v.y, v.z);
+            }
+            let m = ranges.len();
+            Vec3::new(
+                order_free_sum(&mut xs[..m]),
+                order_free_sum(&mut ys[..m]),
+                order_free_sum(&mut zs[..m]),
+            )
+        }
+        _ => {
+            let v: Vec<Vec3> = ranges.iter().map(|r| range_sum(core, s, r.clone(), p, simd)).collect();
+            let mut xs: Vec<f64> = v.iter().map(|v| v.x).collect();
+            let mut ys: Vec<f64> = v.iter().map(|v| v.y).collect();
+            let mut zs: Vec<f64> = v.iter().map(|v| v.z).collect();
+            Vec3::new(
+                order_free_sum(&mut xs),
+                order_free_sum(&mut ys),
+                order_free_sum(&mut zs),
+            )
+        }
     }
-    let mut xs = Vec::with_capacity(ranges.len());
-    let mut ys = Vec::with_capacity(ranges.len());
-    let mut zs = Vec::with_capacity(ranges.len());
-    for r in ranges {
-        let v = range_sum_core(core, s, r.clone(), p);
-        xs.push(v.x);
-        ys.push(v.y);
-        zs.push(v.z);
-    }
-    Vec3::new(
-        order_free_sum(&mut xs),
-        order_free_sum(&mut ys),
-        order_free_sum(&mut zs),
-    )
 }
 
 /// Total velocity induced at one point by all segments, summed in a fixed order (per group, see
 /// [`Segments::begin_group`]).
 pub fn point_velocity(core: VortexCore, segments: &Segments, p: &Vec3) -> Vec3 {
-    let ranges = segments.group_ranges();
-    point_velocity_ranges(core, segments, &ranges, p)
-}
-
-fn point_velocity_ranges(core: VortexCore, segments: &Segments, ranges: &[std::ops::Range<usize>], p: &Vec3) -> Vec3 {
-    // Monomorphise the inner loop per core model so that the match is outside it.
-    match core {
-        VortexCore::Vatistas2 => point_sum_core(VortexCore::Vatistas2, segments, ranges, p),
-        VortexCore::Scully => point_sum_core(VortexCore::Scully, segments, ranges, p),
-        VortexCore::Rankine => point_sum_core(VortexCore::Rankine, segments, ranges, p),
-    }
+    point_sum(core, segments, &segments.group_ranges(), p, simd_available())
 }
 
 /// Velocities induced at every point by all segments (rayon-parallel over points; bit-identical for any thread
 /// count). Adds into `out` (which must have the length of `points`).
 pub fn add_induced_velocities(core: VortexCore, segments: &Segments, points: &[Vec3], out: &mut [Vec3]) {
+    add_induced_velocities_with(core, segments, points, out, simd_available());
+}
+
+/// [`add_induced_velocities`] with the kernel chosen by the caller (`simd` is ignored where AVX2 is missing); for
+/// the test that both kernels agree bit for bit.
+fn add_induced_velocities_with(core: VortexCore, segments: &Segments, points: &[Vec3], out: &mut [Vec3], simd: bool) {
     debug_assert_eq!(points.len(), out.len());
     if segments.is_empty() {
         return;
     }
+    let simd = simd && simd_available();
+    let ranges = segments.group_ranges();
     out.par_iter_mut()
         .zip(points.par_iter())
         .with_min_len(16)
         .for_each(|(o, p)| {
-            *o += point_velocity(core, segments, p);
+            *o += point_sum(core, segments, &ranges, p, simd);
         });
 }
 
@@ -497,6 +664,31 @@ mod tests {
         }
         let pts = (0..203).map(|_| Vec3::new(rnd(), rnd(), rnd())).collect();
         (s, pts)
+    }
+
+    #[test]
+    fn simd_and_portable_kernels_agree_bit_for_bit() {
+        // Ranges of every length mod 4 (tails), several groups, zero and non-zero cores, points on segment ends.
+        let (mut s, mut pts) = random_segments(1003);
+        for (k, g) in [0, 5, 6, 7, 9, 300, 301, 999].into_iter().enumerate() {
+            s.group_starts.push(g);
+            s.rc2[g + 1] = if k % 2 == 0 { 0.0 } else { 1e-4 };
+        }
+        s.group_starts.sort();
+        pts.push(Vec3::new(s.ax[3], s.ay[3], s.az[3]));
+        pts.push(Vec3::new(s.bx[400], s.by[400], s.bz[400]));
+        for core in [VortexCore::Vatistas2, VortexCore::Scully, VortexCore::Rankine] {
+            let mut simd = vec![Vec3::zeros(); pts.len()];
+            let mut portable = simd.clone();
+            add_induced_velocities_with(core, &s, &pts, &mut simd, true);
+            add_induced_velocities_with(core, &s, &pts, &mut portable, false);
+            for (a, b) in simd.iter().zip(&portable) {
+                assert!(a.iter().all(|x| x.is_finite()), "{core:?}: {a:?}");
+                for k in 0..3 {
+                    assert_eq!(a[k].to_bits(), b[k].to_bits(), "{core:?}: {a:?} vs {b:?}");
+                }
+            }
+        }
     }
 
     #[test]

@@ -14,6 +14,10 @@ x_w toward the leading edge); a :class:`Motion` places that frame in the ground 
 uses the same local mesh with the proper rotation :data:`MIRROR` (= diag(1, −1, −1)) composed after the left
 wing's pose (see :func:`mirror_motion`).
 
+A closed body (:class:`BodyMesh`, in its body frame b) can be solved together with the surfaces in one linear system
+(``Simulation(..., body=mesh)``; Rust ``uvlm_core::wing_body``): each step then takes the body frame's motion too and
+returns the body's force and moment (``StepLoads.body_force_G``, ``body_moment_G``).
+
 Options are named values (``wake="free" | "prescribed"``, ``core="vatistas2" | "scully" | "rankine"``,
 ``core_growth="lamb-oseen" | "constant"``, ``lev="off" | "polhamus"``); defaults are the Rust core's.
 """
@@ -90,6 +94,9 @@ class StepLoads:
     force_kj_G: np.ndarray
     moment_kj_G: np.ndarray
     suction_force_G: np.ndarray
+    #: Body force (N, G) and moment (N·m, G, about the body's moment point) when the simulation has a body.
+    body_force_G: np.ndarray | None = None
+    body_moment_G: np.ndarray | None = None
 
 
 class Simulation:
@@ -109,9 +116,13 @@ class Simulation:
         kinematic_viscosity: float | None = None,
         wake_max_rows: int | None = -1,
         lev: str | None = None,
+        body: BodyMesh | None = None,
+        body_far_field_ratio: float | None = None,
     ) -> None:
         """Options left at None take the Rust core's defaults (see :meth:`options`); ``wake_max_rows=None``
-        means an unbounded wake and ``-1`` the core's default bound."""
+        means an unbounded wake and ``-1`` the core's default bound. ``body``: a closed body mesh solved with the
+        surfaces (``surfaces`` may then be empty); ``body_far_field_ratio`` its far-field switch in panel
+        diameters."""
         self.surfaces = list(surfaces)
         if wake_max_rows is not None and wake_max_rows != -1 and wake_max_rows < 1:
             raise invalid("wake_max_rows", wake_max_rows, "None (unbounded) or at least 1 row")
@@ -128,7 +139,10 @@ class Simulation:
             kinematic_viscosity=kinematic_viscosity,
             wake_max_rows=rows,
             lev=lev,
+            body=body,
+            body_far_field_ratio=body_far_field_ratio,
         )
+        self.has_body = body is not None
 
     def options(self) -> dict[str, object]:
         """The solver options in force (named values)."""
@@ -144,26 +158,51 @@ class Simulation:
         """The underlying extension object (accessors for circulations, pressures and wakes)."""
         return self._solver
 
-    def step(self, motions: Sequence[Motion], dt: float, moment_points_G: np.ndarray | None = None) -> StepLoads:
+    def step(
+        self,
+        motions: Sequence[Motion],
+        dt: float,
+        moment_points_G: np.ndarray | None = None,
+        body_motion: Motion | None = None,
+        body_moment_point_G: Sequence[float] | None = None,
+    ) -> StepLoads:
         """Advance one step: ``motions[k]`` is surface k at the current time, ``dt`` (s) the step to the next time;
-        moments about ``moment_points_G[k]`` (default: each surface's local origin)."""
+        moments about ``moment_points_G[k]`` (default: each surface's local origin). With a body, ``body_motion``
+        is the body frame's motion (required) and ``body_moment_point_G`` the point of its moment (default: the
+        body-frame origin)."""
         n = len(self.surfaces)
         if len(motions) != n:
             raise invalid("motions", f"{len(motions)} motions", f"one per surface ({n})")
+        if self.has_body != (body_motion is not None):
+            raise invalid(
+                "body_motion",
+                "given" if body_motion is not None else "None",
+                "a Motion (this simulation has a body)" if self.has_body else "None (no body)",
+            )
         origins = np.ascontiguousarray([m.origin_G for m in motions], dtype=float)
         rots = np.ascontiguousarray([m.R_G_local for m in motions], dtype=float)
         vels = np.ascontiguousarray([m.v_origin_G for m in motions], dtype=float)
         omegas = np.ascontiguousarray([m.omega_G for m in motions], dtype=float)
         pts = origins if moment_points_G is None else np.ascontiguousarray(moment_points_G, dtype=float)
+        if body_motion is not None:
+            bp = body_motion.origin_G if body_moment_point_G is None else body_moment_point_G
+            origins = np.vstack([origins.reshape(n, 3), body_motion.origin_G])
+            rots = np.concatenate([rots.reshape(n, 3, 3), np.asarray(body_motion.R_G_local, float)[None]])
+            vels = np.vstack([vels.reshape(n, 3), body_motion.v_origin_G])
+            omegas = np.vstack([omegas.reshape(n, 3), body_motion.omega_G])
+            pts = np.vstack([np.asarray(pts, float).reshape(n, 3), _vec3("body_moment_point_G", bp)])
         out = self._solver.step(origins, rots, vels, omegas, float(dt), pts)
+        f, m = out["force_g"], out["moment_g"]
         return StepLoads(
             out["time"],
             out["step"],
-            out["force_g"],
-            out["moment_g"],
-            out["force_kj_g"],
-            out["moment_kj_g"],
-            out["suction_force_g"],
+            f[:n],
+            m[:n],
+            out["force_kj_g"][:n],
+            out["moment_kj_g"][:n],
+            out["suction_force_g"][:n],
+            f[n].copy() if body_motion is not None else None,
+            m[n].copy() if body_motion is not None else None,
         )
 
     def reset(self) -> None:

@@ -6,7 +6,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use uvlm_core::body::{self, BodyExtra, Flow, InfluenceOptions};
 use uvlm_core::body_mesh;
-use uvlm_core::geometry::Vec3;
+use uvlm_core::geometry::{RigidMotion, Vec3};
 
 use crate::convert::{floats, mat3, to_array1, to_array2, vec3, vec3s};
 use crate::errors::{config_error, to_pyerr};
@@ -189,15 +189,15 @@ impl BodySolver {
         omega_g: PyReadonlyArray1<'py, f64>,
         moment_point_g: Option<PyReadonlyArray1<'py, f64>>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let motion = body::RigidMotion {
-            r_origin_G: vec3("origin_g", &origin_g)?,
-            rot_G_body: mat3("r_g_body", &r_g_body)?,
-            v_origin_G: vec3("v_origin_g", &v_origin_g)?,
-            omega_G: vec3("omega_g", &omega_g)?,
+        let motion = RigidMotion {
+            origin_g: vec3("origin_g", &origin_g)?,
+            r_g_local: mat3("r_g_body", &r_g_body)?,
+            v_origin_g: vec3("v_origin_g", &v_origin_g)?,
+            omega_g: vec3("omega_g", &omega_g)?,
         };
         let r_ref = match moment_point_g {
             Some(a) => vec3("moment_point_g", &a)?,
-            None => motion.r_origin_G,
+            None => motion.origin_g,
         };
         let flow = self.flow;
         let solver = &mut self.inner;

@@ -2,7 +2,7 @@
 //! steps. A step copies only the small pose and load arrays across the boundary.
 
 use numpy::ndarray::{Array2, Array3};
-use numpy::{IntoPyArray, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArray3};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArray3};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use uvlm_core::biot_savart::CoreGrowth;
@@ -11,7 +11,8 @@ use uvlm_core::loads::LevModel;
 use uvlm_core::solver::{self, SolverOptions};
 use uvlm_core::wake::WakeModel;
 
-use crate::convert::{mat3s, to_array2, vec3, vec3s};
+use crate::body::BodyMesh;
+use crate::convert::{mat3s, to_array1, to_array2, vec3, vec3s};
 use crate::errors::{config_error, to_pyerr};
 use crate::kernel::parse_core;
 use crate::mesh::SurfaceMesh;
@@ -64,12 +65,14 @@ pub struct UvlmSolver {
 #[pymethods]
 impl UvlmSolver {
     /// Every option left as None takes the Rust core's default (`SolverOptions::default()`, documented there).
-    /// `wake_max_rows = 0` means an unbounded wake.
+    /// `wake_max_rows = 0` means an unbounded wake. `body`: a closed body solved together with the surfaces
+    /// (`uvlm_core::wing_body`); `step` then takes one more motion row (the body frame, last) and returns one more
+    /// load row (the body, last). `surfaces` may be empty when there is a body.
     #[new]
     #[pyo3(signature = (
         surfaces, rho = None, freestream_g = None, wake = None, core = None, core_radius_m = None,
         core_growth = None, eddy_viscosity_coefficient = None, kinematic_viscosity = None,
-        bound_core_radius_m = None, wake_max_rows = None, lev = None
+        bound_core_radius_m = None, wake_max_rows = None, lev = None, body = None, body_far_field_ratio = None
     ))]
     #[allow(clippy::too_many_arguments)]
     fn new(
@@ -85,6 +88,8 @@ impl UvlmSolver {
         bound_core_radius_m: Option<f64>,
         wake_max_rows: Option<usize>,
         lev: Option<&str>,
+        body: Option<BodyMesh>,
+        body_far_field_ratio: Option<f64>,
     ) -> PyResult<Self> {
         let mut options = SolverOptions::default();
         if let Some(v) = rho {
@@ -130,8 +135,11 @@ impl UvlmSolver {
         if let Some(name) = lev {
             options.lev = parse_lev(name)?;
         }
+        if let Some(v) = body_far_field_ratio {
+            options.body_far_field_ratio = v;
+        }
         let meshes = surfaces.into_iter().map(|s| s.inner).collect();
-        let inner = solver::UvlmSolver::new(meshes, options).map_err(to_pyerr)?;
+        let inner = solver::UvlmSolver::with_body(meshes, body.map(|b| b.inner), options).map_err(to_pyerr)?;
         Ok(Self { inner })
     }
 
@@ -161,6 +169,7 @@ impl UvlmSolver {
         }
         d.set_item("kinematic_viscosity", o.kinematic_viscosity)?;
         d.set_item("bound_core_radius_m", o.bound_core_radius_m)?;
+        d.set_item("body_far_field_ratio", o.body_far_field_ratio)?;
         d.set_item("wake_max_rows", o.wake_max_rows.unwrap_or(0))?;
         d.set_item(
             "lev",
@@ -174,9 +183,12 @@ impl UvlmSolver {
 
     /// Advance one step from t_n to t_n + dt. Row k of `origins_g` (K, 3), `rotations_g_local` (K, 3, 3),
     /// `velocities_g` (K, 3) and `omegas_g` (K, 3) is surface k's local frame at t_n (pose, origin velocity, angular
-    /// velocity, all in G); `moment_points_g` (K, 3) are the points the moments are taken about. Returns the loads
-    /// at t_n as a dict of (K, 3) arrays: `force_g`, `moment_g` (pressure + leading-edge suction), `force_kj_g`,
-    /// `moment_kj_g` (unsteady Kutta–Joukowski), `suction_force_g`, plus `time` and `step`.
+    /// velocity, all in G); `moment_points_g` (K, 3) are the points the moments are taken about. With a body, each
+    /// array has one more row, the last: the body frame's pose and velocities and the body's moment point. Returns
+    /// the loads at t_n as a dict of (K, 3) arrays (K + 1 with a body, its row last): `force_g`, `moment_g`
+    /// (pressure + leading-edge suction; the body's pressure force), `force_kj_g`, `moment_kj_g` (unsteady
+    /// Kutta–Joukowski; for the body the same pressure force), `suction_force_g` (zero for the body), plus `time`
+    /// and `step`.
     #[allow(clippy::too_many_arguments)]
     fn step<'py>(
         &mut self,
@@ -194,10 +206,23 @@ impl UvlmSolver {
         let w = vec3s("omegas_g", &omegas_g)?;
         let m = vec3s("moment_points_g", &moment_points_g)?;
         let n = o.len();
+        let has_body = self.inner.body_mesh().is_some();
+        let expected = self.inner.n_surfaces() + usize::from(has_body);
+        if n != expected {
+            return Err(config_error(
+                "origins_g",
+                format!("{n} rows"),
+                &format!(
+                    "{expected} rows: one per surface{}",
+                    if has_body { " and the body last" } else { "" }
+                ),
+            ));
+        }
         for (field, len) in [
             ("rotations_g_local", r.len()),
             ("velocities_g", v.len()),
             ("omegas_g", w.len()),
+            ("moment_points_g", m.len()),
         ] {
             if len != n {
                 return Err(config_error(
@@ -216,10 +241,23 @@ impl UvlmSolver {
             })
             .collect();
         let solver = &mut self.inner;
-        let loads = py.detach(|| solver.step(&motions, dt, &m)).map_err(to_pyerr)?;
+        let ns = expected - usize::from(has_body);
+        let loads = py
+            .detach(|| {
+                let body = has_body.then(|| (&motions[ns], &m[ns]));
+                solver.step_with_body(&motions[..ns], body, dt, &m[..ns])
+            })
+            .map_err(to_pyerr)?;
         let d = PyDict::new(py);
+        let body_row = loads.body.map(|b| uvlm_core::loads::SurfaceLoads {
+            force_g: b.force_g,
+            moment_g: b.moment_g,
+            force_kj_g: b.force_g,
+            moment_kj_g: b.moment_g,
+            suction_force_g: Vec3::zeros(),
+        });
         let pick = |f: &dyn Fn(&uvlm_core::loads::SurfaceLoads) -> Vec3| -> Vec<Vec3> {
-            loads.surfaces.iter().map(f).collect()
+            loads.surfaces.iter().chain(body_row.iter()).map(f).collect()
         };
         d.set_item("force_g", to_array2(py, &pick(&|s| s.force_g)))?;
         d.set_item("moment_g", to_array2(py, &pick(&|s| s.moment_g)))?;
@@ -228,6 +266,45 @@ impl UvlmSolver {
         d.set_item("suction_force_g", to_array2(py, &pick(&|s| s.suction_force_g)))?;
         d.set_item("time", loads.time)?;
         d.set_item("step", loads.step)?;
+        Ok(d)
+    }
+
+    /// Whether the solver has a body.
+    #[getter]
+    fn has_body(&self) -> bool {
+        self.inner.body_mesh().is_some()
+    }
+
+    /// Body gauge pressures p − p∞ (Pa) at the panel centroids at the last step, (M,).
+    fn body_pressures<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        Ok(to_array1(py, self.inner.body_pressures().map_err(to_pyerr)?))
+    }
+
+    /// Body doublet strengths (m²/s; the outer-surface perturbation potential) at the last step, (M,).
+    fn body_doublets<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        Ok(to_array1(py, self.inner.body_doublets().map_err(to_pyerr)?))
+    }
+
+    /// Body panel centroids in G at the last step, (M, 3).
+    fn body_centroids_g<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        Ok(to_array2(py, &self.inner.body_centroids_g().map_err(to_pyerr)?))
+    }
+
+    /// Outward unit normals of the body panels in G at the last step, (M, 3).
+    fn body_normals_g<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        Ok(to_array2(py, &self.inner.body_normals_g().map_err(to_pyerr)?))
+    }
+
+    /// Wall-clock seconds of the phases of the last step: `wake_prepare`, `assembly`, `solve`, `loads`,
+    /// `convection` (see `uvlm_core::solver::StepTimings`).
+    fn last_step_timings<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let t = self.inner.last_step_timings();
+        let d = PyDict::new(py);
+        d.set_item("wake_prepare", t.wake_prepare_s)?;
+        d.set_item("assembly", t.assembly_s)?;
+        d.set_item("solve", t.solve_s)?;
+        d.set_item("loads", t.loads_s)?;
+        d.set_item("convection", t.convection_s)?;
         Ok(d)
     }
 

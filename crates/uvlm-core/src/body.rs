@@ -7,8 +7,9 @@
 //! an extra known perturbation potential at the collocation points and an extra surface velocity
 //! ([`BodySolver::step`] with [`BodyExtra`]).
 //!
-//! **Frames and units.** The mesh lives in the body frame b; a [`RigidMotion`] gives every step the position of the
-//! body-frame origin in G, the proper rotation `rot_G_body` (x_G = rot · x_b + r_origin_G), the velocity of the
+//! **Frames and units.** The mesh lives in the body frame b (x_b to the head, y_b left, z_b up; docs/FRAMES.md); the
+//! solver-wide [`RigidMotion`] (`geometry`, re-exported here) gives every step the position `origin_g` of the
+//! body-frame origin in G, the proper rotation `r_g_local` (x_G = r_g_local · x_b + origin_g), the velocity of the
 //! origin and the angular velocity, all in G. Free stream `v_freestream_G` is the (uniform, constant) air velocity
 //! far from the body, in G. SI throughout; pressure is gauge, p − p∞ (Pa).
 //!
@@ -45,79 +46,12 @@
 
 use crate::body_mesh::BodyMesh;
 use crate::error::{check_finite, check_positive, Result, UvlmError};
+pub use crate::geometry::RigidMotion;
 use crate::panel_influence::{Panel, Side, DEFAULT_FAR_FIELD_RATIO};
 use faer::linalg::solvers::{PartialPivLu, Solve};
 use faer::Mat;
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Vector3;
 use rayon::prelude::*;
-
-/// Pose and velocities of the body frame, all in G.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RigidMotion {
-    /// Position of the body-frame origin in G (m).
-    pub r_origin_G: Vector3<f64>,
-    /// Proper rotation from body to G components: x_G = rot_G_body · x_b + r_origin_G.
-    pub rot_G_body: Matrix3<f64>,
-    /// Velocity of the body-frame origin in G (m/s).
-    pub v_origin_G: Vector3<f64>,
-    /// Angular velocity of the body in G (rad/s).
-    pub omega_G: Vector3<f64>,
-}
-
-impl RigidMotion {
-    /// Body frame coincident with G, at rest.
-    pub fn at_rest() -> RigidMotion {
-        RigidMotion {
-            r_origin_G: Vector3::zeros(),
-            rot_G_body: Matrix3::identity(),
-            v_origin_G: Vector3::zeros(),
-            omega_G: Vector3::zeros(),
-        }
-    }
-
-    /// Body frame coincident with G, translating at `v_origin_G`.
-    pub fn translating(v_origin_G: Vector3<f64>) -> RigidMotion {
-        RigidMotion {
-            v_origin_G,
-            ..RigidMotion::at_rest()
-        }
-    }
-
-    /// Check finiteness and that the rotation is proper orthogonal (to 1e-9).
-    pub fn validate(&self) -> Result<()> {
-        let all = self
-            .r_origin_G
-            .iter()
-            .chain(self.rot_G_body.iter())
-            .chain(self.v_origin_G.iter())
-            .chain(self.omega_G.iter());
-        for v in all {
-            check_finite("rigid motion component", *v)?;
-        }
-        let err = (self.rot_G_body.transpose() * self.rot_G_body - Matrix3::identity())
-            .abs()
-            .max();
-        let det = self.rot_G_body.determinant();
-        if err > 1e-9 || det <= 0.0 {
-            return Err(UvlmError::input(
-                "rot_G_body",
-                format!("orthogonality error {err:e}, determinant {det}"),
-                "a proper rotation (R^T R = I to 1e-9, det = +1)",
-            ));
-        }
-        Ok(())
-    }
-
-    /// Map a body-frame point to G.
-    pub fn point_to_G(&self, x_b: &Vector3<f64>) -> Vector3<f64> {
-        self.rot_G_body * x_b + self.r_origin_G
-    }
-
-    /// Kinematic velocity in G of the body point currently at `x_G`.
-    pub fn velocity_of_point_G(&self, x_G: &Vector3<f64>) -> Vector3<f64> {
-        self.v_origin_G + self.omega_G.cross(&(x_G - self.r_origin_G))
-    }
-}
 
 /// The air far from the body: uniform velocity (G, m/s; constant in time) and density (kg/m³).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -168,7 +102,7 @@ impl InfluenceOptions {
 pub fn panels_in_G(mesh: &BodyMesh, motion: &RigidMotion) -> Vec<Panel> {
     mesh.panels_b()
         .iter()
-        .map(|p| p.transformed(&motion.rot_G_body, &motion.r_origin_G))
+        .map(|p| p.transformed(&motion.r_g_local, &motion.origin_g))
         .collect()
 }
 
@@ -282,7 +216,7 @@ pub fn source_strengths(panels_G: &[Panel], motion: &RigidMotion, flow: &Flow) -
         .iter()
         .map(|p| {
             p.normal()
-                .dot(&(motion.velocity_of_point_G(&p.centroid()) - flow.v_freestream_G))
+                .dot(&(motion.velocity_at(&p.centroid()) - flow.v_freestream_G))
         })
         .collect()
 }
@@ -451,11 +385,11 @@ pub fn surface_loads(
     for i in 0..n {
         let pa = &state.panels_G[i];
         let c = pa.centroid();
-        let mut u = motion.rot_G_body * grad_b[i] + pa.normal() * state.sigma[i];
+        let mut u = motion.r_g_local * grad_b[i] + pa.normal() * state.sigma[i];
         if let Some(v) = state.v_extra_G {
             u += v[i];
         }
-        let w = flow.v_freestream_G - motion.velocity_of_point_G(&c);
+        let w = flow.v_freestream_G - motion.velocity_at(&c);
         let rel = w + u;
         let p = flow.rho * (0.5 * w.norm_squared() - 0.5 * rel.norm_squared() - state.dmu_dt[i]);
         let df = pa.normal() * (-p * pa.area());
@@ -599,7 +533,7 @@ impl BodySolver {
                 return Err(UvlmError::input("time t", t, format!("> previous step time {t_prev}")));
             }
         }
-        motion.validate()?;
+        motion.validate("body motion")?;
         flow.validate()?;
         for v in r_moment_G.iter() {
             check_finite("r_moment_G component", *v)?;

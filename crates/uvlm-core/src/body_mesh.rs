@@ -6,9 +6,11 @@
 //! from a radius function ([`BodyMesh::from_radius_fn`]), and the sphere, prolate spheroid and hawkmoth-like body
 //! used by the tests and the examples.
 //!
-//! **Frame and units.** Body frame b, metres. Bodies of revolution lie along x_b with the nose at the smallest x:
+//! **Frame and units.** Body frame b, metres. Bodies of revolution lie along x_b, stations in increasing x (the first
+//! station is called the nose in the builders, whichever end it is):
 //! [`BodyMesh::from_profile`] uses the stations as given; the sphere and spheroid are centred on the origin; the
-//! hawkmoth body has its widest section (the thorax) at x_b = 0, head at −0.35 L. The angle ψ around the axis is
+//! hawkmoth body has its widest section (the thorax) at x_b = 0, head at +0.35 L (x_b to the head, as in
+//! docs/FRAMES.md), tail at −0.65 L. The angle ψ around the axis is
 //! measured from +y_b towards +z_b.
 //!
 //! **Conventions.** Node order of each quad is counter-clockwise seen from outside, so every panel normal points
@@ -291,15 +293,16 @@ impl BodyMesh {
     }
 
     /// A hawkmoth-like body of revolution: `length` (m, ~0.045) and `max_diameter` (m, ~0.010), head at
-    /// x_b = −0.35·length, tail at x_b = +0.65·length, widest section at x_b = 0 (the thorax). The profile is two
-    /// half-ellipses joined at the widest section (short rounded head–thorax ahead, longer tapering abdomen
-    /// behind): a smooth stand-in for the shape, not measured data.
+    /// x_b = +0.35·length (x_b points to the head, docs/FRAMES.md), tail at x_b = −0.65·length, widest section at
+    /// x_b = 0 (the thorax). The profile is two half-ellipses joined at the widest section (short rounded
+    /// head–thorax ahead, longer tapering abdomen behind): a smooth stand-in for the shape, not measured data.
+    /// Stations run from the tail (smallest x) to the head.
     pub fn hawkmoth_body(length: f64, max_diameter: f64, n_along: usize, n_around: usize) -> Result<BodyMesh> {
         crate::error::check_positive("body length", length)?;
         crate::error::check_positive("body max diameter", max_diameter)?;
         let (front, rear, rmax) = (0.35 * length, 0.65 * length, 0.5 * max_diameter);
-        BodyMesh::from_radius_fn(-front, length, n_along, n_around, Spacing::Cosine, move |x| {
-            let s = if x < 0.0 { x / front } else { x / rear };
+        BodyMesh::from_radius_fn(-rear, length, n_along, n_around, Spacing::Cosine, move |x| {
+            let s = if x > 0.0 { x / front } else { x / rear };
             rmax * (1.0 - s * s).max(0.0).sqrt()
         })
     }

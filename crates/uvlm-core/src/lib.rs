@@ -16,3 +16,4 @@ pub mod lattice;
 pub mod loads;
 pub mod solver;
 pub mod wake;
+pub mod wing_body;

@@ -58,4 +58,6 @@ pub struct StepLoads {
     pub step: usize,
     /// One entry per surface, in the order of construction.
     pub surfaces: Vec<SurfaceLoads>,
+    /// The body's force and moment (solvers with a body, `wing_body`), else `None`.
+    pub body: Option<crate::wing_body::BodyLoads>,
 }

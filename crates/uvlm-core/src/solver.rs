@@ -16,11 +16,15 @@
 //! from a wake node, uses the physical core `core_radius_m` (grown with wake age by `core_growth`).
 
 use crate::biot_savart::{self, CoreGrowth, Segments, VortexCore};
+use crate::body::Flow;
+use crate::body_mesh::BodyMesh;
 use crate::error::{check_finite, check_positive, Result, UvlmError};
 use crate::geometry::{check_finite_vec, RigidMotion, Vec3};
 use crate::lattice::SurfaceMesh;
 use crate::loads::{LevModel, StepLoads, SurfaceLoads};
+use crate::panel_influence::DEFAULT_FAR_FIELD_RATIO;
 use crate::wake::{self, SurfaceWake, WakeModel};
+use crate::wing_body::{self, reflect, BodyState};
 use faer::linalg::solvers::Solve;
 use rayon::prelude::*;
 
@@ -56,6 +60,10 @@ pub struct SolverOptions {
     pub wake_max_rows: Option<usize>,
     /// Leading-edge vortex model. Default [`LevModel::Off`] (plain potential-flow UVLM).
     pub lev: LevModel,
+    /// Far-field switch of the body's panel influences (and of wing and wake rings seen by the body), in panel
+    /// diameters, > 0 (`f64::INFINITY`: exact everywhere). Default [`DEFAULT_FAR_FIELD_RATIO`] (see
+    /// `panel_influence` for its error).
+    pub body_far_field_ratio: f64,
 }
 
 impl Default for SolverOptions {
@@ -71,6 +79,7 @@ impl Default for SolverOptions {
             bound_core_radius_m: 1e-7,
             wake_max_rows: Some(80),
             lev: LevModel::Off,
+            body_far_field_ratio: DEFAULT_FAR_FIELD_RATIO,
         }
     }
 }
@@ -101,11 +110,30 @@ impl SolverOptions {
                 ));
             }
         }
+        if self.body_far_field_ratio.is_nan() || self.body_far_field_ratio <= 0.0 {
+            return Err(UvlmError::input(
+                "options.body_far_field_ratio",
+                self.body_far_field_ratio,
+                "> 0 panel diameters (or infinity)",
+            ));
+        }
         if self.wake_max_rows == Some(0) {
             return Err(UvlmError::input("options.wake_max_rows", 0, "None or at least 1 row"));
         }
         Ok(())
     }
+}
+
+/// Wall-clock time of the phases of the last step (s), for benchmarks: wake handling before the solve (crossings,
+/// newest line), influence assembly (wing, body and coupling blocks, right-hand side), the linear solve (LU and
+/// residual check), loads (wings and body) and wake convection (velocities, shedding).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct StepTimings {
+    pub wake_prepare_s: f64,
+    pub assembly_s: f64,
+    pub solve_s: f64,
+    pub loads_s: f64,
+    pub convection_s: f64,
 }
 
 /// A surface placed at the current time, in G.
@@ -140,15 +168,32 @@ pub struct UvlmSolver {
     last_dt: Option<f64>,
     record_wake: bool,
     wake_snapshot: Vec<(Vec<Vec3>, Vec<Vec<f64>>)>,
+    /// The body solved with the wings, if any (`wing_body`).
+    body: Option<BodyState>,
+    timings: StepTimings,
 }
 
 impl UvlmSolver {
     /// A solver for the given surfaces (at least one) and options.
     pub fn new(surfaces: Vec<SurfaceMesh>, options: SolverOptions) -> Result<Self> {
+        Self::with_body(surfaces, None, options)
+    }
+
+    /// A solver for the given lifting surfaces and an optional closed body (`wing_body`), solved together in one
+    /// linear system every step; at least one surface or a body. With a body, step with
+    /// [`Self::step_with_body`].
+    pub fn with_body(surfaces: Vec<SurfaceMesh>, body: Option<BodyMesh>, options: SolverOptions) -> Result<Self> {
         options.validate()?;
-        if surfaces.is_empty() {
-            return Err(UvlmError::input("surfaces", "an empty list", "at least one surface"));
+        if surfaces.is_empty() && body.is_none() {
+            return Err(UvlmError::input(
+                "surfaces",
+                "an empty list and no body",
+                "at least one surface or a body",
+            ));
         }
+        let body = body
+            .map(|b| BodyState::new(b, options.body_far_field_ratio))
+            .transpose()?;
         let mut offsets = vec![0];
         for s in &surfaces {
             offsets.push(offsets.last().copied().unwrap_or(0) + s.n_panels());
@@ -173,6 +218,8 @@ impl UvlmSolver {
             last_dt: None,
             record_wake: true,
             wake_snapshot: Vec::new(),
+            body,
+            timings: StepTimings::default(),
         })
     }
 
@@ -188,6 +235,9 @@ impl UvlmSolver {
         self.steps = 0;
         self.last_dt = None;
         self.wake_snapshot.clear();
+        if let Some(b) = &mut self.body {
+            b.reset();
+        }
     }
 
     /// Whether each step keeps a copy of the wake for [`Self::wake_nodes_g`] / [`Self::wake_circulations`]
@@ -264,6 +314,44 @@ impl UvlmSolver {
         self.check_surface(k)?;
         Ok(self.surfaces[k].areas())
     }
+    /// Phase timings of the last step (see [`StepTimings`]).
+    pub fn last_step_timings(&self) -> StepTimings {
+        self.timings
+    }
+    /// The body mesh (body frame), if the solver has a body.
+    pub fn body_mesh(&self) -> Option<&BodyMesh> {
+        self.body.as_ref().map(|b| &b.mesh)
+    }
+    fn body_state(&self) -> Result<&BodyState> {
+        self.body
+            .as_ref()
+            .ok_or_else(|| UvlmError::input("body", "none", "a solver constructed with a body"))
+    }
+    /// Body doublet strengths at the last step = outer-surface perturbation potential (m²/s), panel order.
+    pub fn body_doublets(&self) -> Result<&[f64]> {
+        Ok(&self.body_state()?.mu)
+    }
+    /// Body source strengths σ = n·(v_kin − V∞) at the last step (m/s).
+    pub fn body_sources(&self) -> Result<&[f64]> {
+        Ok(&self.body_state()?.sigma)
+    }
+    /// Body gauge pressures p − p∞ at the panel centroids at the last step (Pa).
+    pub fn body_pressures(&self) -> Result<&[f64]> {
+        Ok(&self.body_state()?.p_gauge)
+    }
+    /// Body panel centroids in G at the last step (m).
+    pub fn body_centroids_g(&self) -> Result<Vec<Vec3>> {
+        Ok(self.body_state()?.panels_g.iter().map(|p| p.centroid()).collect())
+    }
+    /// Outward unit normals of the body panels in G at the last step.
+    pub fn body_normals_g(&self) -> Result<Vec<Vec3>> {
+        Ok(self.body_state()?.panels_g.iter().map(|p| p.normal()).collect())
+    }
+    /// Whether the body mesh was found mirror-symmetric about its x_b–z_b plane (the condition for the exactly
+    /// symmetric wing–body solve, `wing_body`).
+    pub fn body_is_mirror_symmetric(&self) -> bool {
+        self.body.as_ref().is_some_and(|b| b.mirror.is_some())
+    }
     /// Number of wake rows of surface `k` as seen by the last solve, including the attached row.
     pub fn n_wake_rows(&self, k: usize) -> Result<usize> {
         self.check_surface(k)?;
@@ -314,6 +402,40 @@ impl UvlmSolver {
     /// `dt` (s, > 0) is the step to t_{n+1}; `moment_points_g[k]` is the point (G) about which surface k's moments
     /// are taken. Returns the loads at t_n; afterwards the wake is at t_{n+1}.
     pub fn step(&mut self, motions: &[RigidMotion], dt: f64, moment_points_g: &[Vec3]) -> Result<StepLoads> {
+        self.step_with_body(motions, None, dt, moment_points_g)
+    }
+
+    /// Advance one step with the body (if the solver has one): `body` is the body frame's pose and velocity at t_n
+    /// and the point (G) about which the body's moment is taken; `None` exactly when the solver has no body. The
+    /// returned [`StepLoads::body`] holds the body's force and moment.
+    pub fn step_with_body(
+        &mut self,
+        motions: &[RigidMotion],
+        body: Option<(&RigidMotion, &Vec3)>,
+        dt: f64,
+        moment_points_g: &[Vec3],
+    ) -> Result<StepLoads> {
+        match (&self.body, body) {
+            (Some(_), None) => {
+                return Err(UvlmError::input(
+                    "body motion",
+                    "none",
+                    "the body's pose and moment point (this solver has a body)",
+                ))
+            }
+            (None, Some(_)) => {
+                return Err(UvlmError::input(
+                    "body motion",
+                    "a body motion",
+                    "none (this solver has no body)",
+                ))
+            }
+            _ => {}
+        }
+        if let Some((bm, bp)) = body {
+            bm.validate("body motion")?;
+            check_finite_vec("body moment point", bp)?;
+        }
         let ns = self.surfaces.len();
         if motions.len() != ns {
             return Err(UvlmError::input(
@@ -336,6 +458,16 @@ impl UvlmSolver {
         }
         let step = self.steps;
         let t_now = self.time;
+        let clock = std::time::Instant::now();
+        let mut lap = {
+            let mut last = clock;
+            move || {
+                let now = std::time::Instant::now();
+                let d = (now - last).as_secs_f64();
+                last = now;
+                d
+            }
+        };
         let stage = |what: &str| format!("step {step} (t = {t_now:.6e} s): {what}");
 
         // (1) place
@@ -343,6 +475,10 @@ impl UvlmSolver {
             *placed = place(surface, motion);
         }
         self.poses = motions.to_vec();
+        let first_step = self.prev_poses.is_none();
+        if let (Some(b), Some((bm, _))) = (&mut self.body, body) {
+            b.place(bm, &self.options.freestream_g, first_step);
+        }
         // (2) crossings
         if let Some(prev) = &self.prev_poses {
             for w in 0..ns {
@@ -354,6 +490,13 @@ impl UvlmSolver {
                             if let Some((t, fixed)) =
                                 wake::uncross(&self.surfaces[s], &self.bboxes[s], &prev[s], &motions[s], xo, x)
                             {
+                                if first.is_none_or(|(tb, _)| t < tb) {
+                                    first = Some((t, fixed));
+                                }
+                            }
+                        }
+                        if let Some(b) = &self.body {
+                            if let Some((t, fixed)) = b.uncross(xo, x) {
                                 if first.is_none_or(|(tb, _)| t < tb) {
                                     first = Some((t, fixed));
                                 }
@@ -378,6 +521,12 @@ impl UvlmSolver {
                 .collect();
             self.wakes[k].begin_step(&a, &te_edge, dt_prev);
         }
+        // A symmetric wing–body state (`wing_body`): make the wakes exact mirror images of their partners'.
+        let sym = self.symmetric_layout(motions, body, moment_points_g);
+        if let Some(partner) = &sym {
+            self.mirror_wakes(partner);
+        }
+        let t_wake_prepare = lap();
         // (4) influence matrix and RHS
         let n = self.offsets[ns];
         let rc2_bound = self.options.bound_core_radius_m.powi(2);
@@ -405,7 +554,7 @@ impl UvlmSolver {
         let core = self.options.core;
         let mut a_rows = vec![0.0; n * n];
         let max_basis = bases.iter().map(|b| b.segs.len()).max().unwrap_or(0);
-        a_rows.par_chunks_mut(n).zip(colloc.par_iter()).for_each_init(
+        a_rows.par_chunks_mut(n.max(1)).zip(colloc.par_iter()).for_each_init(
             || {
                 (
                     vec![0.0; max_basis],
@@ -441,21 +590,59 @@ impl UvlmSolver {
                 }
             }
         }
+        // Coupled system with the body: body columns and rows appended (`wing_body`).
+        let (a_rows, rhs, n_wing, n) = match &self.body {
+            None => (a_rows, rhs, n, n),
+            Some(b) => {
+                let rhs_w: Vec<f64> = (0..n).map(|i| rhs[(i, 0)]).collect();
+                let mut rings = Vec::with_capacity(n);
+                for k in 0..ns {
+                    let s = &self.surfaces[k];
+                    let l0 = self.wakes[k].lines.front().map(|l| l.nodes.as_slice());
+                    rings.extend(wing_body::wing_ring_panels(
+                        &self.placed[k].rings,
+                        s.n_chord,
+                        s.n_span,
+                        l0,
+                    ));
+                }
+                let mut wake_rings = Vec::new();
+                for w in &self.wakes {
+                    if w.gamma.is_empty() || w.lines.len() < 2 {
+                        continue;
+                    }
+                    let nr = w.gamma.len().min(w.lines.len() - 1);
+                    let lines: Vec<&[Vec3]> = w.lines.iter().take(nr + 1).map(|l| l.nodes.as_slice()).collect();
+                    let gam: Vec<&[f64]> = w.gamma.iter().take(nr).map(|g| g.as_slice()).collect();
+                    wing_body::wake_ring_panels(&lines, &gam, &mut wake_rings);
+                }
+                let (a_full, rhs_full) = wing_body::coupled_system(b, &a_rows, &rhs_w, &colloc, &rings, &wake_rings);
+                let nt = n + b.n();
+                let rhs_m = faer::Mat::<f64>::from_fn(nt, 1, |i, _| rhs_full[i]);
+                (a_full, rhs_m, n, nt)
+            }
+        };
+        let t_assembly = lap();
         // (5) solve
-        let a = faer::Mat::<f64>::from_fn(n, n, |i, j| a_rows[i * n + j]);
         if a_rows.iter().any(|x| !x.is_finite()) || (0..n).any(|i| !rhs[(i, 0)].is_finite()) {
             return Err(UvlmError::solver(
                 stage("assembly"),
                 "non-finite influence coefficients or right-hand side",
             ));
         }
-        let gamma = match self.mirror_solve(&a_rows, &rhs) {
-            Some(g) => g,
-            None => {
-                let lu = a.partial_piv_lu();
-                let x = lu.solve(&rhs);
-                (0..n).map(|i| x[(i, 0)]).collect::<Vec<f64>>()
+        let direct = |a_rows: &[f64]| {
+            let a = faer::Mat::<f64>::from_fn(n, n, |i, j| a_rows[i * n + j]);
+            let x = a.partial_piv_lu().solve(&rhs);
+            (0..n).map(|i| x[(i, 0)]).collect::<Vec<f64>>()
+        };
+        let gamma = match (&self.body, &sym) {
+            (None, _) => self.mirror_solve(&a_rows, &rhs).unwrap_or_else(|| direct(&a_rows)),
+            (Some(b), Some(partner)) => {
+                let (perm, sign) = self.symmetric_unknowns(partner, b);
+                let bv: Vec<f64> = (0..n).map(|i| rhs[(i, 0)]).collect();
+                wing_body::symmetric_solve(&a_rows, &bv, &perm, &sign)
             }
+            (Some(_), None) => direct(&a_rows),
         };
         if gamma.iter().any(|g| !g.is_finite()) {
             return Err(UvlmError::solver(
@@ -477,11 +664,30 @@ impl UvlmSolver {
                 format!("residual {res_max:.3e} against right-hand side {b_max:.3e}: the influence matrix is (near) singular"),
             ));
         }
+        let t_solve = lap();
+        let mut gamma = gamma;
+        if let Some(b) = &mut self.body {
+            b.mu = gamma.split_off(n_wing);
+        }
         self.gamma = gamma;
 
         // (6) loads
         let dgdt = self.dgamma_dt();
-        let surfaces_loads = self.compute_loads(motions, moment_points_g, &dgdt, &free)?;
+        let mut surfaces_loads = self.compute_loads(motions, moment_points_g, &dgdt, &free)?;
+        let mut body_loads = None;
+        if let (Some(b), Some((_, bp))) = (&mut self.body, body) {
+            let flow = Flow {
+                v_freestream_G: self.options.freestream_g,
+                rho: self.options.rho,
+            };
+            let bl = b
+                .loads(self.time, &flow, bp, sym.is_some())
+                .map_err(|e| UvlmError::solver(stage("body loads"), e.to_string()))?;
+            body_loads = Some(bl);
+        }
+        if let Some(partner) = &sym {
+            self.mirror_surface_loads(partner, &mut surfaces_loads);
+        }
         if surfaces_loads.iter().any(|l| {
             !(l.force_g
                 .iter()
@@ -493,11 +699,19 @@ impl UvlmSolver {
             return Err(UvlmError::solver(stage("loads"), "non-finite force or moment"));
         }
 
+        let t_loads = lap();
         if self.record_wake {
             self.snapshot_wake();
         }
         // (7) shed and convect
         self.convect_and_shed(motions, dt, &stage("wake convection"))?;
+        self.timings = StepTimings {
+            wake_prepare_s: t_wake_prepare,
+            assembly_s: t_assembly,
+            solve_s: t_solve,
+            loads_s: t_loads,
+            convection_s: lap(),
+        };
         self.history.insert(0, (self.gamma.clone(), self.time));
         self.history.truncate(2);
         self.prev_poses = Some(motions.to_vec());
@@ -506,6 +720,7 @@ impl UvlmSolver {
             time: self.time,
             step,
             surfaces: surfaces_loads,
+            body: body_loads,
         };
         self.time += dt;
         self.steps += 1;
@@ -571,6 +786,122 @@ impl UvlmSolver {
             gamma[perm[i]] = -x[(r, 0)];
         }
         Some(gamma)
+    }
+
+    /// The mirror partner of every surface when the whole wing–body state is symmetric about the x–z plane of G
+    /// (see `wing_body`): surfaces paired by mesh as in [`Self::mirror_solve`], their motions and moment points
+    /// mirror images, and the body, its motion, moment point and the free stream symmetric, each to a relative
+    /// [`wing_body::SYMMETRY_TOL`]. `None` otherwise, and always without a body (the wing-only solver checks the
+    /// assembled system bitwise instead).
+    fn symmetric_layout(
+        &self,
+        motions: &[RigidMotion],
+        body: Option<(&RigidMotion, &Vec3)>,
+        moment_points_g: &[Vec3],
+    ) -> Option<Vec<usize>> {
+        let b = self.body.as_ref()?;
+        let (bm, bp) = body?;
+        let tol = wing_body::SYMMETRY_TOL;
+        if !b.is_symmetric(bm, &self.options.freestream_g) || bp.y.abs() > tol * (1.0 + bp.norm()) {
+            return None;
+        }
+        let ns = self.surfaces.len();
+        if ns % 2 != 0 {
+            return None;
+        }
+        let mut partner = vec![usize::MAX; ns];
+        let close = |a: &Vec3, b: &Vec3| (a - b).norm() <= tol * (1.0 + a.norm().max(b.norm()));
+        let flip_z = crate::geometry::Mat3::from_diagonal(&Vec3::new(1.0, 1.0, -1.0));
+        let m = crate::geometry::Mat3::from_diagonal(&Vec3::new(1.0, -1.0, 1.0));
+        for k in 0..ns {
+            if partner[k] != usize::MAX {
+                continue;
+            }
+            let mk = self.surfaces[k].mirrored();
+            let l =
+                (k + 1..ns).find(|&l| partner[l] == usize::MAX && self.surfaces[l].nodes_local == mk.nodes_local)?;
+            let (a, c) = (&motions[k], &motions[l]);
+            let ok = close(&reflect(&a.origin_g), &c.origin_g)
+                && (m * a.r_g_local * flip_z - c.r_g_local).abs().max() <= tol
+                && close(&reflect(&a.v_origin_g), &c.v_origin_g)
+                && close(&-reflect(&a.omega_g), &c.omega_g)
+                && close(&reflect(&moment_points_g[k]), &moment_points_g[l]);
+            if !ok {
+                return None;
+            }
+            partner[k] = l;
+            partner[l] = k;
+        }
+        Some(partner)
+    }
+
+    /// Make the wake of each surface's mirror partner (the higher index) the exact mirror image of its own: nodes,
+    /// velocity history and pending line reflected, circulations negated (a mirrored ring's normal is −M n).
+    fn mirror_wakes(&mut self, partner: &[usize]) {
+        for (k, &l) in partner.iter().enumerate() {
+            if l <= k {
+                continue;
+            }
+            let mut w = self.wakes[k].clone();
+            for line in w.lines.iter_mut() {
+                line.nodes.iter_mut().for_each(|p| *p = reflect(p));
+                if let Some(prev) = &mut line.nodes_prev {
+                    prev.iter_mut().for_each(|p| *p = reflect(p));
+                }
+                if let Some((v, _)) = &mut line.vel_prev {
+                    v.iter_mut().for_each(|p| *p = reflect(p));
+                }
+            }
+            w.gamma.iter_mut().for_each(|g| g.iter_mut().for_each(|x| *x = -*x));
+            if let Some(p) = &mut w.pending {
+                p.iter_mut().for_each(|x| *x = reflect(x));
+            }
+            self.wakes[l] = w;
+        }
+    }
+
+    /// Signed mirror permutation of the coupled unknowns: Γ of surface k's panel p ↔ −Γ of its partner's panel p,
+    /// μ of body panel i ↔ μ of its mirror panel.
+    fn symmetric_unknowns(&self, partner: &[usize], b: &BodyState) -> (Vec<usize>, Vec<f64>) {
+        let nw = self.offsets[self.surfaces.len()];
+        let mut perm = vec![0; nw + b.n()];
+        let mut sign = vec![1.0; nw + b.n()];
+        for (k, s) in self.surfaces.iter().enumerate() {
+            for p in 0..s.n_panels() {
+                perm[self.offsets[k] + p] = self.offsets[partner[k]] + p;
+                sign[self.offsets[k] + p] = -1.0;
+            }
+        }
+        if let Some(mirror) = &b.mirror {
+            for (i, &j) in mirror.iter().enumerate() {
+                perm[nw + i] = nw + j;
+            }
+        }
+        (perm, sign)
+    }
+
+    /// Replace each partner's (higher index) loads and pressure jumps by the exact mirror image of its own: forces
+    /// reflect (M f), moments are pseudovectors (−M m), pressure jumps change sign (normal −M n).
+    fn mirror_surface_loads(&mut self, partner: &[usize], loads: &mut [SurfaceLoads]) {
+        let mf = |v: &Vec3| reflect(v);
+        let mm = |v: &Vec3| -reflect(v);
+        for (k, &l) in partner.iter().enumerate() {
+            if l <= k {
+                continue;
+            }
+            let a = loads[k];
+            loads[l] = SurfaceLoads {
+                force_g: mf(&a.force_g),
+                moment_g: mm(&a.moment_g),
+                force_kj_g: mf(&a.force_kj_g),
+                moment_kj_g: mm(&a.moment_kj_g),
+                suction_force_g: mf(&a.suction_force_g),
+            };
+            let np = self.surfaces[k].n_panels();
+            for p in 0..np {
+                self.delta_p[self.offsets[l] + p] = -self.delta_p[self.offsets[k] + p];
+            }
+        }
     }
 
     /// ∂Γ/∂t of the current circulations: BDF2 (variable step) with two previous steps, backward Euler with one,
@@ -708,7 +1039,10 @@ impl UvlmSolver {
             pts.extend_from_slice(&p.centres);
             pts.extend(kj_segs[k].iter().map(|(a, b, _, _)| 0.5 * (a + b)));
         }
-        let u = biot_savart::induced_velocities(core, &all, &pts);
+        let mut u = biot_savart::induced_velocities(core, &all, &pts);
+        if let Some(b) = &self.body {
+            b.add_velocities(&pts, &mut u);
+        }
         let mut out = Vec::with_capacity(self.surfaces.len());
         let mut q0 = 0;
         for (k, s) in self.surfaces.iter().enumerate() {
@@ -831,6 +1165,9 @@ impl UvlmSolver {
             let mut segs = self.bound_segments(self.options.core_radius_m.powi(2));
             segs.extend_from(&self.free_wake_segments());
             biot_savart::add_induced_velocities(self.options.core, &segs, &pts, &mut vel);
+            if let Some(b) = &self.body {
+                b.add_velocities(&pts, &mut vel);
+            }
         }
         if vel.iter().any(|v| !v.iter().all(|x| x.is_finite())) {
             return Err(UvlmError::solver(stage, "non-finite wake velocity"));

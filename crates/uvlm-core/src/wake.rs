@@ -221,7 +221,7 @@ pub(crate) fn push_lattice_segments(out: &mut Segments, lines: &[&[Vec3]], gamma
 }
 
 /// Intersection parameter s in (0, 1] of the segment p → q with triangle (a, b, c), if any (Möller–Trumbore).
-fn segment_triangle(p: &Vec3, q: &Vec3, a: &Vec3, b: &Vec3, c: &Vec3) -> Option<f64> {
+pub(crate) fn segment_triangle(p: &Vec3, q: &Vec3, a: &Vec3, b: &Vec3, c: &Vec3) -> Option<f64> {
     let d = q - p;
     let e1 = b - a;
     let e2 = c - a;

@@ -50,7 +50,7 @@ fn closed_body_doublet_sums_are_minus_one_inside_and_zero_outside() {
         ),
     ];
     for (name, mesh, r) in bodies.iter() {
-        // r = the largest radius, at x = 0 for both bodies (the hawkmoth body reaches x = 6.5 r).
+        // r = the largest radius, at x = 0 for both bodies (the hawkmoth body reaches x = −6.5 r).
         let inside = [
             v(0.0, 0.0, 0.0),
             v(0.2 * r, 0.3 * r, -0.25 * r),

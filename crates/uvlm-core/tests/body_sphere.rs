@@ -23,7 +23,7 @@ fn steady_sphere(n_along: usize, n_around: usize, dir: Vector3<f64>) -> (f64, f6
     let r = solver
         .step(
             0.0,
-            &RigidMotion::at_rest(),
+            &RigidMotion::identity(),
             &flow,
             &Vector3::zeros(),
             BodyExtra::default(),
@@ -92,13 +92,13 @@ fn accelerated_added_mass(mesh: BodyMesh, dir: Vector3<f64>, rotation: Matrix3<f
     for k in 0..4 {
         let t = k as f64 * dt;
         let motion = RigidMotion {
-            r_origin_G: dir * (0.5 * a * t * t),
-            rot_G_body: rotation,
-            v_origin_G: dir * (a * t),
-            omega_G: Vector3::zeros(),
+            origin_g: dir * (0.5 * a * t * t),
+            r_g_local: rotation,
+            v_origin_g: dir * (a * t),
+            omega_g: Vector3::zeros(),
         };
         let r = solver
-            .step(t, &motion, &flow, &motion.r_origin_G, BodyExtra::default())
+            .step(t, &motion, &flow, &motion.origin_g, BodyExtra::default())
             .unwrap();
         f = r.loads.force_G.dot(&dir);
     }
@@ -150,19 +150,19 @@ fn uniformly_moving_sphere_in_still_air_equals_the_sphere_in_a_stream() {
     for k in 0..2 {
         let t = k as f64 * 0.01;
         let moving = RigidMotion {
-            r_origin_G: -u * t,
-            v_origin_G: -u,
-            ..RigidMotion::at_rest()
+            origin_g: -u * t,
+            v_origin_g: -u,
+            ..RigidMotion::identity()
         };
         p1 = s1
-            .step(t, &moving, &still, &moving.r_origin_G, BodyExtra::default())
+            .step(t, &moving, &still, &moving.origin_g, BodyExtra::default())
             .unwrap()
             .loads
             .p_gauge;
         p2 = s2
             .step(
                 t,
-                &RigidMotion::at_rest(),
+                &RigidMotion::identity(),
                 &stream,
                 &Vector3::zeros(),
                 BodyExtra::default(),
@@ -190,8 +190,8 @@ fn assembly_is_bit_identical_for_one_and_two_threads() {
                 rho: RHO,
             };
             let motion = RigidMotion {
-                omega_G: Vector3::new(0.0, 5.0, 1.0),
-                ..RigidMotion::at_rest()
+                omega_g: Vector3::new(0.0, 5.0, 1.0),
+                ..RigidMotion::identity()
             };
             let r = solver
                 .step(0.0, &motion, &flow, &Vector3::zeros(), BodyExtra::default())
@@ -223,25 +223,25 @@ fn bad_step_inputs_are_errors() {
         rho: RHO,
     };
     let z = Vector3::zeros();
-    let mut bad = RigidMotion::at_rest();
-    bad.rot_G_body[(0, 0)] = -1.0; // a reflection
+    let mut bad = RigidMotion::identity();
+    bad.r_g_local[(0, 0)] = -1.0; // a reflection
     assert!(solver.step(0.0, &bad, &flow, &z, BodyExtra::default()).is_err());
     let bad_flow = Flow { rho: 0.0, ..flow };
     assert!(solver
-        .step(0.0, &RigidMotion::at_rest(), &bad_flow, &z, BodyExtra::default())
+        .step(0.0, &RigidMotion::identity(), &bad_flow, &z, BodyExtra::default())
         .is_err());
     let short = [0.0; 3];
     let extra = BodyExtra {
         phi_G: Some(&short),
         v_G: None,
     };
-    assert!(solver.step(0.0, &RigidMotion::at_rest(), &flow, &z, extra).is_err());
+    assert!(solver.step(0.0, &RigidMotion::identity(), &flow, &z, extra).is_err());
     solver
-        .step(1.0, &RigidMotion::at_rest(), &flow, &z, BodyExtra::default())
+        .step(1.0, &RigidMotion::identity(), &flow, &z, BodyExtra::default())
         .unwrap();
     assert!(
         solver
-            .step(1.0, &RigidMotion::at_rest(), &flow, &z, BodyExtra::default())
+            .step(1.0, &RigidMotion::identity(), &flow, &z, BodyExtra::default())
             .is_err(),
         "time must increase"
     );
@@ -267,7 +267,7 @@ fn extra_potential_of_a_uniform_stream_reproduces_the_stream_solution() {
         v_G: None,
     };
     let r = solver
-        .step(0.0, &RigidMotion::at_rest(), &still, &Vector3::zeros(), extra)
+        .step(0.0, &RigidMotion::identity(), &still, &Vector3::zeros(), extra)
         .unwrap();
     let q = 0.5 * RHO * u.norm_squared();
     let (mut e_phi, mut e_cp) = (0.0f64, 0.0f64);
@@ -286,7 +286,7 @@ fn extra_potential_of_a_uniform_stream_reproduces_the_stream_solution() {
         v_G: Some(&v_extra),
     };
     let r2 = solver
-        .step(1.0, &RigidMotion::at_rest(), &still, &Vector3::zeros(), extra)
+        .step(1.0, &RigidMotion::identity(), &still, &Vector3::zeros(), extra)
         .unwrap();
     let d = r2.loads.v_perturbation_G[7] - r.loads.v_perturbation_G[7];
     assert!((d - v_extra[7]).norm() < 1e-12, "{d:?}");

@@ -34,12 +34,12 @@ fn added_mass(mesh: &BodyMesh, dir: Vector3<f64>) -> f64 {
     for k in 0..4 {
         let t = k as f64 * dt;
         let motion = RigidMotion {
-            r_origin_G: dir * (0.5 * acc * t * t),
-            v_origin_G: dir * (acc * t),
-            ..RigidMotion::at_rest()
+            origin_g: dir * (0.5 * acc * t * t),
+            v_origin_g: dir * (acc * t),
+            ..RigidMotion::identity()
         };
         f = solver
-            .step(t, &motion, &flow, &motion.r_origin_G, BodyExtra::default())
+            .step(t, &motion, &flow, &motion.origin_g, BodyExtra::default())
             .unwrap()
             .loads
             .force_G
@@ -94,8 +94,8 @@ fn hawkmoth_body_in_a_symmetric_stream_has_no_lateral_loads() {
         pitch.cos(),
     );
     let motion = RigidMotion {
-        rot_G_body: rot,
-        ..RigidMotion::at_rest()
+        r_g_local: rot,
+        ..RigidMotion::identity()
     };
     let u = 3.0;
     let flow = Flow {

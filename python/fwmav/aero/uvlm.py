@@ -5,8 +5,11 @@ local mesh; its ``R_G_w`` from the flight-dynamics loop is already the mirrored 
 Both wings are solved together every step, with their free wakes, in the air at rest or in a uniform wind: all of
 the vehicle's motion is kinematic, so hover is simply "the wings move, the air does not".
 
-Body: ``body="isolated"`` adds the standalone unsteady panel solution of the body (its added-mass and Munk loads,
-without interaction with the wings); ``body="off"`` leaves the body without aerodynamic loads.
+Body: ``body="coupled"`` (default) solves the body's source–doublet panels together with the wings and their wakes in
+one linear system every step (Rust ``uvlm_core::wing_body``: the wings' and wakes' influence on the body, the body's
+on the wings and in the wake convection, body pressures by unsteady Bernoulli); ``body="isolated"`` adds the
+standalone panel solution of the body alone (its added-mass and Munk loads, no interaction with the wings);
+``body="off"`` leaves the body without aerodynamic loads.
 
 Time stepping: the loop calls :meth:`UVLMModel.step` once per step at t_n with ``dt = t_n − t_{n−1}``; the Rust
 solver computes the loads at t_n and then sheds and convects the wake over ``dt`` to the next step. With the fixed
@@ -24,7 +27,7 @@ from fwmav.aero.base import AeroLoads, AeroModel, BodyMotion, SurfaceMesh, WingM
 from fwmav.errors import invalid
 
 SIDES = ("left", "right")
-BODY_MODELS = ("off", "isolated")
+BODY_MODELS = ("off", "isolated", "coupled")
 
 
 class UVLMModel(AeroModel):
@@ -39,7 +42,8 @@ class UVLMModel(AeroModel):
       with wake age by laminar Lamb–Oseen diffusion (``core_growth``, ``eddy_viscosity_coefficient``).
     - ``core``: ``"vatistas2"`` (default), ``"scully"`` or ``"rankine"``.
     - ``lev``: ``"off"`` (plain potential-flow UVLM) or ``"polhamus"`` (leading-edge suction analogy).
-    - ``body``: ``"isolated"`` or ``"off"``.
+    - ``body``: ``"coupled"`` (default), ``"isolated"`` or ``"off"``.
+    - ``body_panels``: (stations along, panels around) of the body mesh.
     """
 
     name = "uvlm"
@@ -102,15 +106,14 @@ class UVLMModel(AeroModel):
         self._t0 = t0
         self._sim = None
         self._body_solver = None
-        if o["body"] == "isolated":
+        self._body_mesh = None
+        if o["body"] in ("isolated", "coupled"):
             b = vehicle.body
-            mesh = uvlm.BodyMesh.from_profile(
-                np.ascontiguousarray(b.profile_x[::-1]),
-                np.ascontiguousarray(b.profile_radius[::-1]),
-                o["body_panels"][1],
-            )
-            self._body_solver = uvlm.BodySolver(mesh, rho=vehicle.air_density, freestream_g=self.wind_G)
+            x, r = _resample_profile(b.profile_x[::-1], b.profile_radius[::-1], o["body_panels"][0])
+            self._body_mesh = uvlm.BodyMesh.from_profile(x, r, o["body_panels"][1])
             self._body_axis_b = np.array([0.0, 0.0, b.axis_z])
+        if o["body"] == "isolated":
+            self._body_solver = uvlm.BodySolver(self._body_mesh, rho=vehicle.air_density, freestream_g=self.wind_G)
 
     def _make_sim(self, dt: float) -> None:
         from fwmav import uvlm
@@ -129,6 +132,7 @@ class UVLMModel(AeroModel):
             eddy_viscosity_coefficient=o["eddy_viscosity_coefficient"],
             wake_max_rows=max(1, round(o["wake_wingbeats"] * steps_per_wingbeat)),
             lev=o["lev"],
+            body=self._body_mesh if o["body"] == "coupled" else None,
         )
 
     def step(self, t: float, dt: float, body: BodyMotion, wings: dict[str, WingMotion]) -> AeroLoads:
@@ -140,10 +144,17 @@ class UVLMModel(AeroModel):
             self._make_sim(dt)
         motions = [uvlm.Motion(wings[s].r_hinge_G, wings[s].R_G_w, wings[s].v_hinge_G, wings[s].omega_G) for s in SIDES]
         hinges = np.array([wings[s].r_hinge_G for s in SIDES])
-        loads = self._sim.step(motions, dt, hinges)
+        body_motion = None
+        if self.options["body"] == "coupled":
+            origin = body.r_G + body.R_G_b @ self._body_axis_b
+            v = body.v_G + np.cross(body.omega_G, origin - body.r_G)
+            body_motion = uvlm.Motion(origin, np.ascontiguousarray(body.R_G_b), v, body.omega_G)
+        loads = self._sim.step(motions, dt, hinges, body_motion=body_motion, body_moment_point_G=body.r_G)
         force = {s: loads.force_G[i] for i, s in enumerate(SIDES)}
         moment = {s: loads.moment_G[i] for i, s in enumerate(SIDES)}
         force["body"], moment["body"] = np.zeros(3), np.zeros(3)
+        if loads.body_force_G is not None and loads.body_moment_G is not None:
+            force["body"], moment["body"] = loads.body_force_G, loads.body_moment_G
         if self._body_solver is not None:
             origin = body.r_G + body.R_G_b @ self._body_axis_b
             v = body.v_G + np.cross(body.omega_G, origin - body.r_G)
@@ -173,6 +184,20 @@ class UVLMModel(AeroModel):
         base = super().surfaces(body, wings)
         out.extend(m for m in base if m.name == "body")
         return out
+
+
+def _resample_profile(x: np.ndarray, r: np.ndarray, n_along: int) -> tuple[np.ndarray, np.ndarray]:
+    """The body profile (stations increasing, zero radius at both ends) at ``n_along`` + 1 cosine-spaced stations
+    (fine panels at the poles), radii interpolated linearly; ``n_along < 2`` keeps the given stations."""
+    x = np.asarray(x, dtype=float)
+    r = np.asarray(r, dtype=float)
+    if n_along < 2:
+        return np.ascontiguousarray(x), np.ascontiguousarray(r)
+    s = 0.5 * (1.0 - np.cos(np.pi * np.arange(n_along + 1) / n_along))
+    xs = x[0] + (x[-1] - x[0]) * s
+    rs = np.interp(xs, x, r)
+    rs[0] = rs[-1] = 0.0
+    return np.ascontiguousarray(xs), np.ascontiguousarray(rs)
 
 
 def _grid_quads(nodes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

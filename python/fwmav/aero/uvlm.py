@@ -38,8 +38,15 @@ class UVLMModel(AeroModel):
     - ``n_chord``, ``n_span``: panels per wing (chordwise uniform, spanwise clustered at the tip).
     - ``wake``: ``"free"`` (default) or ``"prescribed"``.
     - ``wake_wingbeats``: wake rows older than this many wingbeats are dropped (bounded cost per step).
-    - ``core_radius_chords``: initial vortex-core radius of the wake as a fraction of the mean chord; the core grows
-      with wake age by laminar Lamb–Oseen diffusion (``core_growth``, ``eddy_viscosity_coefficient``).
+    - ``core_radius_chords``: initial vortex-core radius of the wake as a fraction of the mean chord (default 0.20:
+      smaller cores let the hover wake blow up, 0.05 within ~3 wingbeats). The core grows with wake age by
+      Lamb–Oseen/Squire diffusion r_c² = r_c0² + 4 α_L δ ν τ (``core_growth``, ``eddy_viscosity_coefficient`` δ).
+      Default δ = 100: a *numerical* wake diffusion, not Squire's physical value (δ = 1 + a1 Re_v ≈ 1.3 for a
+      hawkmoth vortex, Bhagwat & Leishman 2002). In hover the wing sweeps back through its own wake every
+      half-stroke and with δ = 1 the tethered hawkmoth's wingbeat-mean lift scatters by ±37 % from wingbeat to
+      wingbeat; δ = 30, 100, 300 give ±4.7 %, ±1.5 %, ±0.9 % scatter and mean lift 1.04, 1.09, 1.20 m g
+      (measured at 40 steps per wingbeat, wingbeats 3–10): δ = 100 is the smallest value with a scatter below
+      2 %, and the mean lift is sensitive to it at the 5–10 % level (reported by ``fwmav validate convergence``).
     - ``core``: ``"vatistas2"`` (default), ``"scully"`` or ``"rankine"``.
     - ``lev``: ``"off"`` (plain potential-flow UVLM) or ``"polhamus"`` (leading-edge suction analogy).
     - ``body``: ``"coupled"`` (default), ``"isolated"`` or ``"off"``.
@@ -58,7 +65,7 @@ class UVLMModel(AeroModel):
         core_radius_chords: float = 0.20,
         core: str = "vatistas2",
         core_growth: str = "lamb-oseen",
-        eddy_viscosity_coefficient: float = 1.0,
+        eddy_viscosity_coefficient: float = 100.0,
         lev: str = "off",
         body: str = "isolated",
         body_panels: tuple[int, int] = (12, 12),

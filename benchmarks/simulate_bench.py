@@ -1,0 +1,83 @@
+"""Wall time per simulated wingbeat for each aerodynamic model, and the share of a UVLM step spent outside Rust.
+
+    python benchmarks/simulate_bench.py [--wingbeats N] [--steps-per-wingbeat N] [--json FILE]
+
+The UVLM model's Rust call (``fwmav._core.UvlmSolver.step``) is timed from Python around each call; everything else
+in the step (kinematics, multibody dynamics, the RK4 stages, history recording, the isolated body panels) counts as
+"outside Rust". Target (issue 4): the Python side of a UVLM step costs less than 10 % of the step.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import sys
+import time
+from pathlib import Path
+
+
+def run(wingbeats: int, steps: int) -> dict[str, float]:
+    from fwmav import uvlm as uvlm_face
+    from fwmav.simulate import State, simulate
+    from fwmav.vehicle import hawkmoth
+
+    v = hawkmoth()
+    out: dict[str, float] = {}
+    t0 = time.perf_counter()
+    simulate(v, "quasi-steady", State.hover(v), wingbeats=wingbeats, steps_per_wingbeat=steps, mode="tethered")
+    out["quasi_steady_s_per_wingbeat"] = (time.perf_counter() - t0) / wingbeats
+
+    rust = {"t": 0.0, "n": 0}
+    original = uvlm_face.Simulation.step
+
+    def timed_step(self, *args, **kwargs):
+        t = time.perf_counter()
+        try:
+            return original(self, *args, **kwargs)
+        finally:
+            rust["t"] += time.perf_counter() - t
+            rust["n"] += 1
+
+    uvlm_face.Simulation.step = timed_step
+    try:
+        for body in ("off", "isolated"):
+            rust["t"], rust["n"] = 0.0, 0
+            t0 = time.perf_counter()
+            simulate(
+                v,
+                "uvlm",
+                State.hover(v),
+                wingbeats=wingbeats,
+                steps_per_wingbeat=steps,
+                mode="tethered",
+                model_options={"body": body},
+            )
+            total = time.perf_counter() - t0
+            out[f"uvlm_body_{body}_s_per_wingbeat"] = total / wingbeats
+            out[f"uvlm_body_{body}_share_outside_rust"] = 1.0 - rust["t"] / total
+    finally:
+        uvlm_face.Simulation.step = original
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--wingbeats", type=int, default=4)
+    ap.add_argument("--steps-per-wingbeat", type=int, default=40)
+    ap.add_argument("--json", type=Path)
+    args = ap.parse_args(argv)
+    res = run(args.wingbeats, args.steps_per_wingbeat)
+    print(
+        f"simulate benchmark on {platform.node()} ({args.wingbeats} wingbeats x {args.steps_per_wingbeat} steps, "
+        "tethered hover of the built-in hawkmoth)"
+    )
+    for k, val in res.items():
+        print(f"  {k:40s} {val:.4g}")
+    if args.json:
+        args.json.write_text(json.dumps(res, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -27,9 +27,7 @@ def test_round_trip_rows_arrays_and_numpy(tmp_path):
             {"df_hz": 4.0, "theta_cmd_rad": 0.2}, "done", {"epa": 0.125, "feasible": True, "reason": "ok"},
             hist, wall_s=1.5, worker="h:1", started_at="2025-01-01T00:00:00+00:00",
         )  # fmt: skip
-        k2 = st.record(
-            {"df_hz": 5, "theta_cmd_rad": 0.2}, "failed", error="Traceback...\nSolverError: diverged"
-        )
+        k2 = st.record({"df_hz": 5, "theta_cmd_rad": 0.2}, "failed", error="Traceback...\nSolverError: diverged")
         assert k1 == "df_hz=4.0,theta_cmd_rad=0.2" and k2 == "df_hz=5.0,theta_cmd_rad=0.2"
     # A fresh connection, as a later process would open it, reads the same thing back.
     with ResultStore(tmp_path) as st:
@@ -117,9 +115,7 @@ def test_point_keys_are_canonical():
 
 
 def test_split_result_contract():
-    scalars, arrays = split_result(
-        {"epa": np.float64(1.5), "n": np.int64(3), "h": np.ones(4), "l": (1, 2)}, ["x"]
-    )
+    scalars, arrays = split_result({"epa": np.float64(1.5), "n": np.int64(3), "h": np.ones(4), "l": (1, 2)}, ["x"])
     assert scalars == {"epa": 1.5, "n": 3, "l": [1, 2]} and type(scalars["epa"]) is float
     assert list(arrays) == ["h"]
     with pytest.raises(TypeError, match="must return a dict"):
@@ -144,8 +140,6 @@ def test_wal_mode_and_concurrent_writers_from_several_processes(tmp_path):
     with ResultStore(tmp_path) as st:
         rows = st.rows()
         assert len(rows) == n_writers * n_each
-        assert sorted((r["writer"], r["i"]) for r in rows) == [
-            (w, i) for w in range(n_writers) for i in range(n_each)
-        ]
+        assert sorted((r["writer"], r["i"]) for r in rows) == [(w, i) for w in range(n_writers) for i in range(n_each)]
         assert all(r["v"] == r["writer"] * 1000 + r["i"] for r in rows)
         assert all(st.load_artefact(r["key"])["a"][0] == r["i"] for r in rows)

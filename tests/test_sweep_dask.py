@@ -44,9 +44,7 @@ def _stop(procs: list[subprocess.Popen]) -> None:
 
 @pytest.fixture(scope="module")
 def scheduler_address(tmp_path_factory):
-    distributed = pytest.importorskip(
-        "distributed", reason="dask/distributed not installed (fwmav[dask] extra)"
-    )
+    distributed = pytest.importorskip("distributed", reason="dask/distributed not installed (fwmav[dask] extra)")
     log = tmp_path_factory.mktemp("dask")
     addr = f"tcp://127.0.0.1:{_free_port()}"
     env = dict(os.environ)
@@ -85,9 +83,7 @@ def _table(rows):
 
 def test_dask_sweep_matches_the_local_backend_and_resumes(tmp_path, scheduler_address):
     local = run_sweep(POINTS, toys.square, tmp_path / "local", toys.CONFIG, workers=2, progress=False)
-    dask = run_sweep(
-        POINTS, toys.square, tmp_path / "dask", toys.CONFIG, scheduler=scheduler_address, progress=False
-    )
+    dask = run_sweep(POINTS, toys.square, tmp_path / "dask", toys.CONFIG, scheduler=scheduler_address, progress=False)
     assert (dask.done, dask.failed, dask.computed, dask.backend) == (5, 1, 6, scheduler_address)
     assert _table(dask.rows) == _table(local.rows)
     (bad,) = dask.failures
@@ -104,9 +100,7 @@ def test_dask_sweep_matches_the_local_backend_and_resumes(tmp_path, scheduler_ad
 def test_missing_distributed_is_a_clear_error(tmp_path, monkeypatch):
     monkeypatch.setitem(sys.modules, "distributed", None)  # makes `import distributed` raise ImportError
     with pytest.raises(ConfigError, match=r"fwmav\[dask\]"):
-        run_sweep(
-            POINTS, toys.square, tmp_path / "out", toys.CONFIG, scheduler="tcp://127.0.0.1:1", progress=False
-        )
+        run_sweep(POINTS, toys.square, tmp_path / "out", toys.CONFIG, scheduler="tcp://127.0.0.1:1", progress=False)
 
 
 def test_unreachable_scheduler_is_a_clear_error():

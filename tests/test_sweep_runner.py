@@ -64,9 +64,7 @@ def test_a_failing_point_is_recorded_and_the_sweep_goes_on(tmp_path, ctrl):
     # A rerun skips the failed point too, unless asked to retry it.
     assert run_sweep(toys.toy_points(6), toys.toy, out, toys.CONFIG, workers=2, progress=False).computed == 0
     (ctrl / "raise_at").unlink()
-    res = run_sweep(
-        toys.toy_points(6), toys.toy, out, toys.CONFIG, workers=2, progress=False, retry_failed=True
-    )
+    res = run_sweep(toys.toy_points(6), toys.toy, out, toys.CONFIG, workers=2, progress=False, retry_failed=True)
     assert (res.computed, res.done, res.failed) == (1, 6, 0)
     assert next(r for r in res.rows if r["x"] == 3.0)["attempts"] == 2
     assert calls(ctrl)[toys.toy_key(3)] == 2 and sum(calls(ctrl).values()) == 7
@@ -122,12 +120,6 @@ def test_cli_runner_options_map_to_run_sweep_arguments():
 
     p = argparse.ArgumentParser()
     add_runner_arguments(p)
-    args = p.parse_args(
-        ["--workers", "3", "--scheduler", "tcp://10.0.0.1:8786", "--retry-failed", "--no-progress"]
-    )
-    assert runner_kwargs(args) == dict(
-        workers=3, scheduler="tcp://10.0.0.1:8786", retry_failed=True, progress=False
-    )
-    assert runner_kwargs(p.parse_args([])) == dict(
-        workers=None, scheduler=None, retry_failed=False, progress=True
-    )
+    args = p.parse_args(["--workers", "3", "--scheduler", "tcp://10.0.0.1:8786", "--retry-failed", "--no-progress"])
+    assert runner_kwargs(args) == dict(workers=3, scheduler="tcp://10.0.0.1:8786", retry_failed=True, progress=False)
+    assert runner_kwargs(p.parse_args([])) == dict(workers=None, scheduler=None, retry_failed=False, progress=True)

@@ -100,9 +100,7 @@ def write_points(out_dir: str, writer: int, n: int) -> int:
 
     with ResultStore(out_dir, ["writer", "i"], CONFIG) as store:
         for i in range(n):
-            store.record(
-                {"writer": writer, "i": i}, "done", {"v": writer * 1000 + i}, {"a": np.full(50, float(i))}
-            )
+            store.record({"writer": writer, "i": i}, "done", {"v": writer * 1000 + i}, {"a": np.full(50, float(i))})
     return n
 
 

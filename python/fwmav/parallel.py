@@ -132,9 +132,7 @@ def check_picklable(fn: Any) -> None:
     try:
         pickle.dumps(fn)
     except Exception as exc:  # noqa: BLE001 - pickling raises many types
-        raise invalid(
-            "point function", fn, f"a picklable top-level function of an importable module ({exc})"
-        ) from exc
+        raise invalid("point function", fn, f"a picklable top-level function of an importable module ({exc})") from exc
 
 
 def default_workers() -> int:
@@ -150,9 +148,7 @@ def _ignore_sigint() -> None:
 
 
 def _new_pool(n: int) -> cf.ProcessPoolExecutor:
-    return cf.ProcessPoolExecutor(
-        max_workers=n, mp_context=mp.get_context("spawn"), initializer=_ignore_sigint
-    )
+    return cf.ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("spawn"), initializer=_ignore_sigint)
 
 
 def _stop_pool(pool: cf.ProcessPoolExecutor) -> None:
@@ -288,9 +284,7 @@ def run_dask(
     try:
         tag = os.urandom(4).hex()
         for key, point in todo:
-            fut = client.submit(
-                call_point, fn, key, point, list(key_names), key=f"fwmav-point-{key}-{tag}", pure=False
-            )
+            fut = client.submit(call_point, fn, key, point, list(key_names), key=f"fwmav-point-{key}-{tag}", pure=False)
             futures[fut] = (key, point)
         mine = {f.key for f in futures}
         ac = distributed.as_completed(list(futures), loop=client.loop)

@@ -157,9 +157,7 @@ def split_result(result: Any, key_names: Sequence[str]) -> tuple[dict[str, Any],
         if not isinstance(k, str) or not _IDENT.match(k):
             raise TypeError(f"result key {k!r} must be an identifier (letters, digits, underscore)")
         if k in RESERVED or k in key_names:
-            raise TypeError(
-                f"result key {k!r} collides with a coordinate or a reserved column ({', '.join(RESERVED)})"
-            )
+            raise TypeError(f"result key {k!r} collides with a coordinate or a reserved column ({', '.join(RESERVED)})")
         if isinstance(v, np.ndarray):
             arrays[k] = v
         else:
@@ -218,9 +216,7 @@ class ResultStore:
             if key_names is not None or config is not None:
                 raise TypeError("pass both key_names and config (to create or resume), or neither (to read)")
             if not self.db_path.exists():
-                raise ConfigError(
-                    f"invalid output folder: got {str(self.out_dir)!r}, expected a folder with {DB_NAME}"
-                )
+                raise ConfigError(f"invalid output folder: got {str(self.out_dir)!r}, expected a folder with {DB_NAME}")
         else:
             key_names = list(key_names)
             for name in key_names:
@@ -230,13 +226,9 @@ class ResultStore:
                         f"{', '.join(RESERVED)}"
                     )
             if len(set(key_names)) != len(key_names) or not key_names:
-                raise ConfigError(
-                    f"invalid grid coordinate names: got {key_names!r}, expected distinct names"
-                )
+                raise ConfigError(f"invalid grid coordinate names: got {key_names!r}, expected distinct names")
             if self.out_dir.exists() and not self.out_dir.is_dir():
-                raise ConfigError(
-                    f"invalid output folder: got {str(self.out_dir)!r}, expected a folder, not a file"
-                )
+                raise ConfigError(f"invalid output folder: got {str(self.out_dir)!r}, expected a folder, not a file")
             self.artefact_dir.mkdir(parents=True, exist_ok=True)
         self._conn = sqlite3.connect(self.db_path, timeout=_BUSY_TIMEOUT_MS / 1000, isolation_level=None)
         self._conn.execute(f"PRAGMA busy_timeout={_BUSY_TIMEOUT_MS}")
@@ -324,8 +316,7 @@ class ResultStore:
         """The canonical key of a point (its coordinates must be exactly the store's coordinate names)."""
         if set(point) != set(self.key_names):
             raise ConfigError(
-                f"invalid grid point: got {dict(point)!r}, "
-                f"expected exactly the coordinates {self.key_names!r}"
+                f"invalid grid point: got {dict(point)!r}, expected exactly the coordinates {self.key_names!r}"
             )
         return point_key(point, self.key_names)
 

@@ -221,9 +221,7 @@ class _Progress:
         if enabled and total:
             from tqdm import tqdm
 
-            self.bar = tqdm(
-                total=total, initial=initial, desc="sweep", unit="pt", file=sys.stderr, dynamic_ncols=True
-            )
+            self.bar = tqdm(total=total, initial=initial, desc="sweep", unit="pt", file=sys.stderr, dynamic_ncols=True)
             self._post()
 
     def _post(self) -> None:
@@ -306,9 +304,7 @@ def run_sweep(
         raise ConfigError(f"invalid --scheduler: got {scheduler!r}, expected an address like tcp://host:8786")
     check_picklable(fn)
     if not pts:
-        raise ConfigError(
-            f"invalid sweep: got no points for output folder {str(out)!r}, expected at least one"
-        )
+        raise ConfigError(f"invalid sweep: got no points for output folder {str(out)!r}, expected at least one")
     with ResultStore(out, names, config) as store:
         keys = [store.key_of(p) for p in pts]
         if len(set(keys)) != len(keys):

@@ -1,0 +1,1006 @@
+"""Climbing flight from hover (paper §4): raise the flapping frequency, hold a pitch command, measure the EPA.
+
+:func:`climb` starts from a hover trim (:class:`fwmav.trim.TrimResult`: trimmed kinematics and the periodic initial
+state), raises the flapping frequency by ``df_hz`` (``delta_frequency``) and moves the pitch command from the hover
+pitch to ``theta_cmd_rad``, both along the same quintic ramp of ``ramp_wingbeats``
+(:class:`fwmav.control.FrequencyRamp`), and holds the command with the pitch controller of :mod:`fwmav.control`:
+by default the LQI gain schedule of :func:`gain_schedule` (design points at the hover trim and at free-flight
+climb trims, :func:`climb_trim`, half-way and at the target), or ``law='pid'`` for the paper's Eq. 10 with the
+hover gains (which cannot hold this vehicle's climbs, see :mod:`fwmav.control`). It runs until the climb is
+steady (the run is stopped from the controller callback), then evaluates:
+
+- **EPA** (paper Eq. 11) over the last wingbeat: ``J = ∫P dt / ∫w dt`` with P the positive-only mechanical power
+  of Eq. 12 (``History.power_positive``) and w the climb rate ``v_G,z`` (J/m);
+- climb rate and forward speed (wingbeat averages, m/s), mean power (W), the pitch response (settling time,
+  overshoot), the sweep bias held in steady climb and the share of saturated wingbeats;
+- the **physical floor**: EPA ≥ m g (no climb is cheaper than the potential energy it gains), and the ideal
+  actuator disk of momentum theory at the same climb rate V: ``P_ideal = T (V + v_i)``,
+  ``v_i = -V/2 + sqrt(V²/4 + v_h²)``, ``v_h = sqrt(T / (2 ρ A))``, disk area ``A = Φ R²`` (Φ the stroke amplitude
+  in rad, R the wing length; hawkmoth-data.md), thrust T = m g (weight supported, drag neglected: a lower bound),
+  so ``EPA_ideal = P_ideal / V`` with ``m g ≤ EPA_ideal ≤ EPA``. Its ratio ``EPA_ideal / EPA`` is reported as the
+  figure of merit (1 would be an ideal rotor).
+
+**Steady climb** (the stated tolerance, :class:`ClimbSettings`): over a window of ``window`` consecutive
+wingbeats (default 8), the wingbeat-averaged climb rate and forward speed each vary (max - min) by less than
+``speed_tol_abs + speed_tol_rel × |mean|`` (default 5 mm/s + 2 %), and the averaged pitch stays within
+``pitch_tol`` (default 1°) of the command.
+
+**Failure modes** (``failure`` with a ``reason`` string naming the numbers; the run is kept for inspection):
+
+- ``'diverged'``: the simulation raised a :class:`~fwmav.errors.SolverError`, or the averaged pitch left the
+  command by more than ``divergence_pitch`` (60°) or the averaged pitch rate exceeded ``divergence_rate``
+  (30 rad/s): the loop is unstable at that point;
+- ``'no_control_authority'``: the sweep bias is saturated over more than half of the last window, or the pitch
+  settles away from the command while the sweep bias is saturated (the paper's θ_cmd = 0 case: with the stroke
+  plane near vertical the sweep bias cannot produce the moment needed). Detected from the run, never assumed;
+- ``'not_steady'``: no steady window within ``wingbeats``;
+- ``'not_climbing'``: steady but the climb rate is not positive (EPA undefined).
+
+**The 2-D climb.** The paper designs the climb in the plane of symmetry (§4). The lateral modes of the hovering
+hawkmoth are unstable (about 2.4x per wingbeat with the quasi-steady model), so round-off alone would roll the
+vehicle over within 40 wingbeats; with ``planar=True`` (default) the aerodynamic loads are mirror-symmetrised
+(:class:`SymmetricLoads`), which removes the lateral aerodynamic response and keeps the run in the plane. The
+lateral control is the spiral issue's (paper §5).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from fwmav.aero.base import AeroLoads, AeroModel
+from fwmav.control import (
+    PHI0_LIMIT,
+    RAMP_WINGBEATS,
+    ComposedController,
+    FrequencyRamp,
+    LQIGains,
+    LQIPitchController,
+    PitchController,
+    PitchGains,
+    ScheduledLQIGains,
+    ScheduledLQIPitchController,
+    SchedulePoint,
+    design_lqi,
+    identify_wingbeat_map_at,
+    pitch_rate_nose_up,
+)
+from fwmav.errors import SolverError, invalid
+from fwmav.kinematics import KinematicInputs
+
+FAILURES = ("diverged", "no_control_authority", "not_steady", "not_climbing")
+#: pitch-control laws: 'lqi' (default, :class:`fwmav.control.LQIPitchController`) and 'pid' (paper Eq. 10)
+LAWS = ("lqi", "pid")
+
+
+@dataclass
+class ClimbSettings:
+    """Options of a climb run (SI; every field has a default and a description in ``metadata``)."""
+
+    wingbeats: int = field(default=150, metadata={"doc": "largest number of wingbeats simulated"})
+    steps_per_wingbeat: int = field(default=16, metadata={"doc": "time steps per wingbeat"})
+    planar: bool = field(
+        default=True,
+        metadata={"doc": "keep the run in the plane of symmetry (the paper's 2-D climb) with SymmetricLoads"},
+    )
+    window: int = field(default=8, metadata={"doc": "wingbeats of the steady-climb window"})
+    speed_tol_abs: float = field(default=0.005, metadata={"doc": "steady: max-min of ū and w̄ below this (m/s) ..."})
+    speed_tol_rel: float = field(default=0.02, metadata={"doc": "... plus this fraction of their mean magnitude"})
+    pitch_tol: float = field(default=math.radians(1.0), metadata={"doc": "steady: |θ̄ - θ_cmd| below this (rad)"})
+    ramp_wingbeats: int = field(
+        default=RAMP_WINGBEATS, metadata={"doc": "ramp of the pitch command and the frequency (wingbeats)"}
+    )
+    schedule_points: tuple[float, ...] = field(
+        default=(0.0, 0.5, 1.0), metadata={"doc": "ramp progress of the design points of the LQI gain schedule"}
+    )
+    phi0_limit: float = field(default=PHI0_LIMIT, metadata={"doc": "sweep-bias saturation (rad)"})
+    divergence_pitch: float = field(default=math.radians(60.0), metadata={"doc": "|θ̄ - θ_cmd| that means diverged"})
+    divergence_rate: float = field(default=30.0, metadata={"doc": "|q̄| (rad/s) that means diverged"})
+    settle_band: float = field(default=0.05, metadata={"doc": "settling band, fraction of the pitch change ..."})
+    settle_band_min: float = field(default=math.radians(0.5), metadata={"doc": "... but at least this (rad)"})
+
+    def __post_init__(self) -> None:
+        for name in ("wingbeats", "steps_per_wingbeat", "window"):
+            v = getattr(self, name)
+            if int(v) != v or v < (4 if name == "steps_per_wingbeat" else 1):
+                raise invalid(name, v, "a positive integer" + (" >= 4" if name == "steps_per_wingbeat" else ""))
+        if self.window > self.wingbeats:
+            raise invalid("window", self.window, f"<= wingbeats ({self.wingbeats})")
+        for name in (
+            "speed_tol_abs",
+            "speed_tol_rel",
+            "pitch_tol",
+            "phi0_limit",
+            "divergence_pitch",
+            "divergence_rate",
+            "settle_band",
+            "settle_band_min",
+        ):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise invalid(name, v, "a number > 0")
+
+    def as_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+@dataclass
+class ClimbResult:
+    """Outcome of :func:`climb`. SI throughout; ``None`` where a quantity is undefined (e.g. EPA when not
+    climbing). ``history``: the :class:`fwmav.history.History` of the run; ``controller_log``: what the pitch
+    controller saw and did at every wingbeat."""
+
+    df_hz: float
+    theta_cmd_rad: float
+    model: str
+    frequency_hz: float
+    hover_frequency_hz: float
+    hover_pitch_rad: float
+    mass_kg: float
+    weight_n: float
+    steady: bool
+    failure: str | None
+    reason: str
+    steady_from_wingbeat: int | None
+    wingbeats: int
+    epa_j_per_m: float | None
+    climb_rate_m_s: float | None
+    forward_speed_m_s: float | None
+    power_w: float | None
+    pitch_rad: float | None
+    phi0_rad: float | None
+    saturated_fraction: float
+    settling_time_s: float | None
+    overshoot: float | None
+    momentum_power_w: float | None
+    momentum_epa_j_per_m: float | None
+    figure_of_merit: float | None
+    epa_over_mg: float | None
+    gains: PitchGains | LQIGains | ScheduledLQIGains
+    settings: ClimbSettings
+    wall_time_s: float
+    history: Any = None
+    controller_log: list[dict[str, float]] = field(default_factory=list)
+    averages: dict[str, np.ndarray] = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        return self.failure is None
+
+    def summary(self) -> dict[str, Any]:
+        """JSON-ready scalars (the ``fwmav climb --json`` object)."""
+        keys = (
+            "df_hz",
+            "theta_cmd_rad",
+            "model",
+            "frequency_hz",
+            "hover_frequency_hz",
+            "hover_pitch_rad",
+            "mass_kg",
+            "weight_n",
+            "steady",
+            "failure",
+            "reason",
+            "steady_from_wingbeat",
+            "wingbeats",
+            "epa_j_per_m",
+            "climb_rate_m_s",
+            "forward_speed_m_s",
+            "power_w",
+            "pitch_rad",
+            "phi0_rad",
+            "saturated_fraction",
+            "settling_time_s",
+            "overshoot",
+            "momentum_power_w",
+            "momentum_epa_j_per_m",
+            "figure_of_merit",
+            "epa_over_mg",
+            "wall_time_s",
+        )
+        out = {k: _clean(getattr(self, k)) for k in keys}
+        out["theta_cmd_deg"] = math.degrees(self.theta_cmd_rad)
+        out["law"] = "pid" if isinstance(self.gains, PitchGains) else "lqi"
+        out["gains"] = {
+            k: _clean(v)
+            for k, v in (("k1", self.gains.k1), ("k2", self.gains.k2), ("k3", self.gains.k3), ("ku", self.gains.ku))
+        }
+        return out
+
+    def report(self) -> str:
+        s = self.summary()
+
+        def f(v: Any, fmt: str, scale: float = 1.0) -> str:
+            return "-" if v is None else format(v * scale, fmt)
+
+        lines = [
+            f"climb: df = {self.df_hz:g} Hz (f = {self.frequency_hz:.3f} Hz), theta_cmd = "
+            f"{math.degrees(self.theta_cmd_rad):.2f} deg, model {self.model}: "
+            + ("STEADY" if self.failure is None else f"FAILED ({self.failure})"),
+            f"  {self.reason}",
+            f"  EPA (Eq. 11)        {f(s['epa_j_per_m'], '10.4f', 1e3)} mJ/m   (m g = {self.weight_n * 1e3:.4f} mJ/m,"
+            f" EPA/mg {f(s['epa_over_mg'], '.3f')})",
+            f"  momentum bound      {f(s['momentum_epa_j_per_m'], '10.4f', 1e3)} mJ/m   (figure of merit "
+            f"{f(s['figure_of_merit'], '.3f')})",
+            f"  climb rate          {f(s['climb_rate_m_s'], '10.4f')} m/s",
+            f"  forward speed       {f(s['forward_speed_m_s'], '10.4f')} m/s",
+            f"  mean power (Eq. 12) {f(s['power_w'], '10.3f', 1e3)} mW",
+            f"  pitch               {f(s['pitch_rad'], '10.3f', math.degrees(1))} deg, sweep bias "
+            f"{f(s['phi0_rad'], '.3f', math.degrees(1))} deg, saturated {self.saturated_fraction:.0%} of the window",
+            f"  pitch response      settling {f(s['settling_time_s'], '.3f')} s, overshoot {f(s['overshoot'], '.1%')}",
+            f"  {self.wingbeats} wingbeats, steady from wingbeat {s['steady_from_wingbeat']}, "
+            f"wall time {self.wall_time_s:.2f} s",
+            "  " + self.gains.report(),
+        ]
+        return "\n".join(lines)
+
+    def __str__(self) -> str:
+        return self.report()
+
+    def save(self, out_dir: str | Path) -> Path:
+        """Write ``climb.json`` (summary, gains, settings, controller log) and the history (``climb_history``)."""
+        d = Path(out_dir)
+        d.mkdir(parents=True, exist_ok=True)
+        obj = {
+            **self.summary(),
+            "gains_detail": self.gains.as_dict(),
+            "settings": self.settings.as_dict(),
+            "controller_log": self.controller_log,
+        }
+        p = d / "climb.json"
+        p.write_text(json.dumps(obj, indent=2, default=_json_default))
+        if self.history is not None:
+            self.history.save(d / "climb_history")
+        return p
+
+    def plot(self, path: str | Path) -> Path:
+        """The trajectory figure (paper Fig. 6): x-z path, pitch with its command, climb rate and forward speed,
+        power, and the sweep bias; writes a PNG."""
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        h = self.history
+        a = self.averages
+        fig, ax = plt.subplots(2, 3, figsize=(14, 7.5))
+        title = (
+            f"climb df = {self.df_hz:g} Hz, theta_cmd = {math.degrees(self.theta_cmd_rad):.1f} deg ({self.model})"
+            + ("" if self.failure is None else f": {self.failure}")
+        )
+        fig.suptitle(title)
+        if a and len(a.get("t_end", [])):
+            tb = 0.5 * (a["t_start"] + a["t_end"])
+            pos = a["position_G"]
+            if h is not None:
+                ax[0, 0].plot(h["position_G"][:, 0], h["position_G"][:, 2], lw=1)
+            else:
+                ax[0, 0].plot(pos[:, 0], pos[:, 2], "o-", ms=2, lw=1)
+            ax[0, 0].set(xlabel="x_G (m)", ylabel="z_G (m)", title="trajectory")
+            ax[0, 0].set_aspect("equal", adjustable="datalim")
+            if h is not None:
+                ax[0, 1].plot(h["t"], np.degrees(h["euler"][:, 1]), lw=0.6, color="0.6", label="pitch")
+            ax[0, 1].plot(tb, np.degrees(a["euler"][:, 1]), "o-", ms=2, label="pitch (wingbeat average)")
+            if self.controller_log:
+                ax[0, 1].plot(
+                    [r["t_end"] for r in self.controller_log],
+                    [math.degrees(r["theta_cmd"]) for r in self.controller_log],
+                    "k--",
+                    label="command",
+                )
+            ax[0, 1].set(xlabel="t (s)", ylabel="pitch (deg)", title="body pitch")
+            ax[0, 1].legend(fontsize=8)
+            ax[0, 2].plot(tb, a["v_G"][:, 2], "o-", ms=2, label="climb rate w")
+            ax[0, 2].plot(tb, a["v_G"][:, 0], "s-", ms=2, label="forward speed u")
+            ax[0, 2].set(xlabel="t (s)", ylabel="m/s", title="wingbeat-averaged velocity")
+            ax[0, 2].legend(fontsize=8)
+            if h is not None:
+                ax[1, 0].plot(h["t"], h["power_positive"] * 1e3, lw=0.5, color="0.6", label="P (Eq. 12)")
+            ax[1, 0].plot(tb, a["power_positive"] * 1e3, "o-", ms=2, label="wingbeat mean")
+            ax[1, 0].set(xlabel="t (s)", ylabel="mW", title="mechanical power")
+            ax[1, 0].legend(fontsize=8)
+            if self.controller_log:
+                ax[1, 1].plot(
+                    [r["t_end"] for r in self.controller_log],
+                    [math.degrees(r["phi0"]) for r in self.controller_log],
+                    "o-",
+                    ms=2,
+                    label="sweep bias phi0",
+                )
+            ax[1, 1].axhline(math.degrees(self.settings.phi0_limit), color="r", ls=":", lw=0.8)
+            ax[1, 1].axhline(-math.degrees(self.settings.phi0_limit), color="r", ls=":", lw=0.8)
+            ax[1, 1].set(xlabel="t (s)", ylabel="deg", title="sweep bias command (saturation dotted)")
+            ax[1, 2].plot(tb, self.hover_frequency_hz + a["inputs"][:, 3], "o-", ms=2)
+            ax[1, 2].set(xlabel="t (s)", ylabel="Hz", title="flapping frequency")
+        txt = (
+            f"EPA {_fmt(self.epa_j_per_m, 1e3)} mJ/m (mg {self.weight_n * 1e3:.2f}); "
+            f"w {_fmt(self.climb_rate_m_s)} m/s; u {_fmt(self.forward_speed_m_s)} m/s; "
+            f"P {_fmt(self.power_w, 1e3)} mW"
+        )
+        fig.text(0.5, 0.01, txt, ha="center")
+        fig.tight_layout(rect=(0, 0.03, 1, 0.96))
+        p = Path(path)
+        p.parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(p, dpi=110)
+        plt.close(fig)
+        return p
+
+
+def _fmt(v: float | None, scale: float = 1.0) -> str:
+    return "-" if v is None else f"{v * scale:.3f}"
+
+
+def _clean(v: Any) -> Any:
+    if isinstance(v, (np.floating, np.integer)):
+        v = v.item()
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    return v
+
+
+def _json_default(o: Any) -> Any:
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, np.generic):
+        return o.item()
+    return str(o)
+
+
+# --- physics helpers ----------------------------------------------------------------------------------------------
+
+
+def disk_area(vehicle: Any) -> float:
+    """Actuator-disk area ``Φ R²`` (m²): stroke amplitude Φ (rad, peak to peak) times the wing length squared
+    (both wings together sweep two sectors of angle Φ and radius R, i.e. Φ R²)."""
+    return float(vehicle.kinematics.stroke_amplitude * vehicle.planform.span**2)
+
+
+def momentum_climb_power(thrust: float, climb_rate: float, area: float, density: float) -> tuple[float, float]:
+    """Ideal actuator-disk power (W) and induced velocity (m/s) in axial climb at ``climb_rate`` V (m/s):
+    ``v_h = sqrt(T / (2 ρ A))``, ``v_i = -V/2 + sqrt(V²/4 + v_h²)``, ``P = T (V + v_i)``."""
+    vh = math.sqrt(thrust / (2.0 * density * area))
+    V = float(climb_rate)
+    vi = -0.5 * V + math.sqrt(0.25 * V * V + vh * vh)
+    return thrust * (V + vi), vi
+
+
+def epa_over_wingbeat(history: Any, k: int) -> tuple[float, float, float]:
+    """Paper Eq. 11 over wingbeat k: ``(∫P dt / ∫w dt, ∫P dt, ∫w dt)`` with P the positive-only power (Eq. 12)
+    and w = v_G,z, trapezoidal over the wingbeat's samples. J/m, J, m."""
+    b = history.meta["wingbeat_boundaries"]
+    i0, i1 = b[k], b[k + 1]
+    t = history["t"][i0 : i1 + 1]
+    E = float(np.trapezoid(history["power_positive"][i0 : i1 + 1], t))
+    dh = float(np.trapezoid(history["v_G"][i0 : i1 + 1, 2], t))
+    return (E / dh if dh > 0 else math.inf), E, dh
+
+
+# --- the trimmed climb and the gain schedule ----------------------------------------------------------------------
+
+
+@dataclass
+class ClimbTrim:
+    """A steady (periodic) free-flight climb at ``f_hover + df_hz`` with averaged pitch ``theta_rad``: the sweep
+    bias ``phi0_rad`` (on top of the hover trim's) and initial state ``state`` for which one free wingbeat has zero
+    momentum change (Eqs. 7-8 by the momentum balance, :func:`fwmav.trim.free_flight_loads`), no averaged pitch
+    rate and the averaged pitch θ; the averaged climb rate ``w_m_s`` and forward speed ``u_m_s`` follow. Also its
+    mean power (Eq. 12) and EPA (Eq. 11) over that wingbeat: an independent prediction of the simulated steady
+    climb. ``residual``: largest of the scaled residuals."""
+
+    df_hz: float
+    theta_rad: float
+    phi0_rad: float
+    u_m_s: float
+    w_m_s: float
+    state: Any
+    converged: bool
+    residual: float
+    power_w: float
+    epa_j_per_m: float | None
+    runs: int
+    jacobian: np.ndarray | None = None
+
+    def as_dict(self) -> dict[str, Any]:
+        return {k: _clean(v) for k, v in self.__dict__.items() if k not in ("state", "jacobian")}
+
+
+def climb_trim(
+    trim_result: Any,
+    df_hz: float,
+    theta_rad: float,
+    *,
+    steps_per_wingbeat: int = 24,
+    guess: ClimbTrim | None = None,
+    jacobian: np.ndarray | None = None,
+    tol: float = 1e-3,
+    max_iterations: int = 15,
+    wingbeats: int = 1,
+) -> ClimbTrim:
+    """Solve for the :class:`ClimbTrim` by Newton on one-wingbeat free flights (Jacobian by forward differences
+    0.2° of sweep bias, 1e-3 m/s, 1e-2 rad/s, 1e-3 rad, then Broyden updates, refreshed when the backtracking line
+    search fails; step limits 10°, 0.5 m/s, 20 rad/s, 10°; ``jacobian`` seeds it). Unknowns
+    ``[φ0, u0, w0, q0, θ0]``; residuals ``[F̄_x/(m g), F̄_z/(m g), M̄_y/(m g c̄), q̄/10, θ̄ - θ]``, converged when all
+    are below ``tol``, over the last of ``wingbeats`` wingbeats (1: the first; 2 lets the start-up step of
+    :func:`fwmav.simulate.simulate`, whose first step has no load history and a gravity-only body acceleration,
+    settle for a wingbeat before the residual is taken). Starts from ``guess`` or from the hover trim's periodic
+    state."""
+    from fwmav.frames import R_G_b_from_euler, euler_from_R_G_b
+    from fwmav.simulate import State, simulate
+    from fwmav.trim import free_flight_loads
+
+    veh = trim_result.vehicle
+    W = float(veh.weight)
+    Mc = W * float(veh.planform.mean_chord)
+    N = int(steps_per_wingbeat)
+    nb = int(wingbeats)
+    if nb < 1:
+        raise invalid("wingbeats", wingbeats, "an integer >= 1")
+    if guess is not None:
+        e = euler_from_R_G_b(guess.state.R_G_b)
+        z = np.array(
+            [
+                guess.phi0_rad,
+                guess.state.v_G[0],
+                guess.state.v_G[2],
+                guess.state.omega_b[1],
+                e[1] + theta_rad - guess.theta_rad,
+            ]
+        )
+    else:
+        st = trim_result.initial_state
+        e = euler_from_R_G_b(st.R_G_b)
+        z = np.array([0.0, st.v_G[0], st.v_G[2], st.omega_b[1], e[1] + theta_rad - trim_result.body_pitch_rad])
+    runs = 0
+
+    def state_of(zz: np.ndarray) -> Any:
+        return State(
+            np.zeros(3), R_G_b_from_euler(0.0, zz[4], 0.0), np.array([zz[1], 0.0, zz[2]]), np.array([0.0, zz[3], 0.0])
+        )
+
+    def fun(zz: np.ndarray) -> tuple[np.ndarray, Any]:
+        nonlocal runs
+        h = simulate(
+            veh,
+            trim_result.model,
+            state_of(zz),
+            wingbeats=nb,
+            steps_per_wingbeat=N,
+            inputs=KinematicInputs(phi0=float(zz[0]), delta_frequency=float(df_hz)),
+        )
+        runs += 1
+        L = free_flight_loads(h, nb - 1)
+        return np.array(
+            [L[0] / W, L[2] / W, L[4] / Mc, h["wb_omega_b"][-1, 1] / 10.0, h["wb_euler"][-1, 1] - theta_rad]
+        ), h
+
+    steps = np.array([math.radians(0.2), 1e-3, 1e-3, 1e-2, 1e-3])
+    limit = np.array([math.radians(10.0), 0.5, 0.5, 20.0, math.radians(10.0)])
+
+    def fd_jacobian(zz: np.ndarray, rr: np.ndarray) -> np.ndarray:
+        J = np.empty((5, 5))
+        for j in range(5):
+            zp = zz.copy()
+            zp[j] += steps[j]
+            J[:, j] = (fun(zp)[0] - rr) / steps[j]
+        return J
+
+    try:
+        r, h = fun(z)
+        J = fd_jacobian(z, r) if jacobian is None else np.array(jacobian, dtype=float)
+        fresh = jacobian is None
+        it = 0
+        while np.max(np.abs(r)) >= tol and it < max_iterations:
+            it += 1
+            dz = -np.linalg.solve(J, r)
+            dz /= max(1.0, float(np.max(np.abs(dz) / limit)))
+            lam, ok = 1.0, False
+            for _ls in range(5):
+                rt, ht = fun(z + lam * dz)
+                if np.linalg.norm(rt) < np.linalg.norm(r) * (1 - 1e-4 * lam):
+                    ok = True
+                    break
+                lam *= 0.5
+            if not ok:
+                if fresh:
+                    break
+                J, fresh = fd_jacobian(z, r), True  # Broyden went stale: refresh and retry
+                continue
+            step = lam * dz
+            J = J + np.outer(rt - r - J @ step, step) / float(step @ step)  # Broyden's rank-one update
+            z, r, h, fresh = z + step, rt, ht, False
+    except (SolverError, np.linalg.LinAlgError):
+        return ClimbTrim(
+            float(df_hz),
+            float(theta_rad),
+            float(z[0]),
+            float("nan"),
+            float("nan"),
+            state_of(z),
+            False,
+            float("inf"),
+            float("nan"),
+            None,
+            runs,
+        )
+    u, w = float(h["wb_v_G"][-1, 0]), float(h["wb_v_G"][-1, 2])
+    P = float(h["wb_power_positive"][-1])
+    epa, _, dh = epa_over_wingbeat(h, nb - 1)
+    return ClimbTrim(
+        float(df_hz),
+        float(theta_rad),
+        float(z[0]),
+        u,
+        w,
+        state_of(z),
+        bool(np.max(np.abs(r)) < tol),
+        float(np.max(np.abs(r))),
+        P,
+        epa if dh > 0 else None,
+        runs,
+        J,
+    )
+
+
+def gain_schedule(
+    trim_result: Any,
+    df_hz: float,
+    theta_cmd_rad: float,
+    *,
+    sigmas: tuple[float, ...] = (0.0, 0.5, 1.0),
+    steps_per_wingbeat: int = 24,
+    hover_point: SchedulePoint | None = None,
+) -> ScheduledLQIGains:
+    """The LQI gain schedule of a climb: at each ramp progress σ, the climb trim at ``(σ Δf, θ_hover + σ (θ_cmd -
+    θ_hover))`` (σ = 0: the hover trim itself; continuation from the previous point), its wingbeat map and the LQI
+    design (:func:`fwmav.control.design_lqi`); ``hover_point`` (σ = 0, the same for every climb of a grid) can be
+    passed in to share it. A design point whose trim does not converge is kept only if its
+    map can still be identified (marked ``converged=False``); the schedule then ends there."""
+    th_h = float(trim_result.body_pitch_rad)
+    N = int(steps_per_wingbeat)
+    pts: list[SchedulePoint] = []
+    guess: ClimbTrim | None = None
+    pa = (trim_result.periodic or {}).get("first_wingbeat_averages", {})
+    for sg in sorted(set(float(x) for x in sigmas)):
+        if sg == 0.0 and hover_point is not None:
+            pts.append(hover_point)
+            continue
+        if sg == 0.0:
+            st, phi, u, w, th = (
+                trim_result.initial_state,
+                0.0,
+                float(pa.get("u_m_s", trim_result.speed_m_s)),
+                float(pa.get("w_m_s", 0.0)),
+                th_h,
+            )
+            ok = True
+            inputs = KinematicInputs()
+        else:
+            ct = climb_trim(
+                trim_result,
+                sg * df_hz,
+                th_h + sg * (theta_cmd_rad - th_h),
+                steps_per_wingbeat=N,
+                guess=guess,
+                jacobian=None if guess is None else guess.jacobian,
+            )
+            if not math.isfinite(ct.u_m_s):
+                break
+            st, phi, u, w, th, ok = ct.state, ct.phi0_rad, ct.u_m_s, ct.w_m_s, ct.theta_rad, ct.converged
+            inputs = KinematicInputs(phi0=phi, delta_frequency=sg * df_hz)
+            guess = ct if ct.converged else guess
+        try:
+            m = identify_wingbeat_map_at(
+                trim_result.vehicle,
+                st,
+                trim_result.model,
+                steps_per_wingbeat=N,
+                inputs=inputs,
+                label=f"the climb trim at sigma {sg:g}",
+                central=False,
+            )
+            g = design_lqi(m, delta_frequency=sg * df_hz)
+        except SolverError:
+            break
+        pts.append(SchedulePoint(sg, u, w, th, phi, g, ok))
+        if not ok:
+            break
+    if not pts:
+        raise SolverError("no design point of the gain schedule could be built (not even hover)")
+    return ScheduledLQIGains(pts, float(df_hz), float(theta_cmd_rad))
+
+
+# --- the climb ------------------------------------------------------------------------------------------------------
+
+
+class SymmetricLoads(AeroModel):
+    """Wraps an aerodynamic model and returns its loads made mirror-symmetric about the plane y_G = 0: each wing
+    gets the mean of its own load and the mirror image of the other's (forces mirror as ``M f``, moments about the
+    hinges as pseudovectors ``-M m``, ``M = diag(1, -1, 1)``), the body's side force and its roll and yaw moments
+    are removed. For a symmetric motion this changes the loads by round-off only; what it removes is the lateral
+    aerodynamic response, so round-off cannot seed the (unstable) lateral modes and the run stays in the plane of
+    symmetry: the paper's 2-D climb (§4). The lateral dynamics are the spiral issue's, with its roll controller."""
+
+    def __init__(self, inner: AeroModel) -> None:
+        self.inner = inner
+        self.name = inner.name
+
+    def reset(self, vehicle: Any, *, t0: float = 0.0, wind_G: np.ndarray | None = None) -> None:
+        self.vehicle = vehicle
+        self.inner.reset(vehicle, t0=t0, wind_G=wind_G)
+
+    def step(self, t: float, dt: float, body: Any, wings: dict[str, Any]) -> AeroLoads:
+        loads = self.inner.step(t, dt, body, wings)
+        F, M = loads.as_arrays()
+        Mi = np.array([1.0, -1.0, 1.0])
+        fl = 0.5 * (F[0] + Mi * F[1])
+        ml = 0.5 * (M[0] - Mi * M[1])
+        F2 = np.array([fl, Mi * fl, [F[2, 0], 0.0, F[2, 2]]])
+        M2 = np.array([ml, -Mi * ml, [0.0, M[2, 1], 0.0]])
+        out = AeroLoads.from_arrays(F2, M2)
+        out.extras = loads.extras
+        return out
+
+    def surfaces(self, body: Any, wings: dict[str, Any]) -> list[Any]:
+        return self.inner.surfaces(body, wings)
+
+
+class _Stop(Exception):
+    """Raised from the controller callback to end a run early (steady, diverged or saturated)."""
+
+    def __init__(self, kind: str, k: int, reason: str = "") -> None:
+        super().__init__(kind)
+        self.kind, self.k, self.reason = kind, k, reason
+
+
+_AVG_FIELDS = ("t_start", "t_end", "v_G", "omega_b", "euler", "position_G", "power_positive")
+
+
+class _Monitor:
+    """The simulate() callback of a climb: records every wingbeat average, asks the controller, and stops the run
+    (raising :class:`_Stop`) when the climb is steady, has diverged or stays saturated."""
+
+    def __init__(
+        self,
+        ctrl: Any,
+        pitch_ctrl: Any,
+        theta_cmd: float,
+        s: ClimbSettings,
+        stop_when_steady: bool,
+        stop_after: int | None,
+    ) -> None:
+        self.ctrl, self.pitch, self.theta_cmd, self.s = ctrl, pitch_ctrl, theta_cmd, s
+        self.stop_when_steady, self.stop_after = stop_when_steady, stop_after
+        self.rows: dict[str, list[Any]] = {k: [] for k in (*_AVG_FIELDS, "inputs")}
+
+    def record(self, avg: Any, inputs: np.ndarray) -> None:
+        for k in _AVG_FIELDS:
+            self.rows[k].append(np.asarray(getattr(avg, k), dtype=float).copy())
+        self.rows["inputs"].append(np.asarray(inputs, dtype=float))
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        return {k: np.stack(v) if v else np.zeros((0,)) for k, v in self.rows.items()}
+
+    def __call__(self, avg: Any, inputs: KinematicInputs) -> KinematicInputs | None:
+        self.record(avg, [inputs.phi0, inputs.dphi_amp, inputs.dalpha0, inputs.delta_frequency])
+        k = int(avg.index)
+        s = self.s
+        th, q = float(avg.euler[1]), pitch_rate_nose_up(avg.omega_b)
+        if abs(th - self.theta_cmd) > s.divergence_pitch or abs(q) > s.divergence_rate:
+            raise _Stop(
+                "diverged",
+                k,
+                f"unstable: at wingbeat {k} the averaged pitch is {math.degrees(th):.1f} deg "
+                f"(command {math.degrees(self.theta_cmd):.1f}) and the pitch rate {q:.2f} rad/s (limits "
+                f"{math.degrees(s.divergence_pitch):.0f} deg, {s.divergence_rate:g} rad/s)",
+            )
+        if self.stop_after is not None and k + 1 >= self.stop_after:
+            raise _Stop("length", k)
+        if self.stop_when_steady:
+            a = self.arrays()
+            ks = _steady_index(a, self.theta_cmd, s, s.ramp_wingbeats + 1)
+            if ks is not None:
+                raise _Stop("steady", ks)
+            log = self.pitch.log
+            W = s.window
+            if k >= s.ramp_wingbeats + 3 * W and len(log) >= W and np.mean([r["saturated"] for r in log[-W:]]) > 0.5:
+                raise _Stop("saturated", k)
+        return self.ctrl(avg, inputs)
+
+
+def _steady_index(a: dict[str, np.ndarray], theta_cmd: float, s: ClimbSettings, first: int) -> int | None:
+    """The first wingbeat k >= first + window - 1 ending a steady window (module docstring), else None."""
+    if a["v_G"].ndim != 2:
+        return None
+    u, w, th = a["v_G"][:, 0], a["v_G"][:, 2], a["euler"][:, 1]
+    W = s.window
+    for k in range(max(first + W - 1, W - 1), len(u)):
+        sl = slice(k - W + 1, k + 1)
+        if (
+            all(np.ptp(x) <= s.speed_tol_abs + s.speed_tol_rel * abs(float(np.mean(x))) for x in (u[sl], w[sl]))
+            and np.max(np.abs(th[sl] - theta_cmd)) < s.pitch_tol
+        ):
+            return k
+    return None
+
+
+def _make_controller(trim_result: Any, gains: Any, th_cmd: float, df: float, s: ClimbSettings) -> tuple[Any, Any]:
+    theta_hover = float(trim_result.body_pitch_rad)
+    kw = dict(
+        theta_cmd=th_cmd,
+        theta_start=theta_hover,
+        ramp_wingbeats=s.ramp_wingbeats,
+        phi0_limit=s.phi0_limit,
+        u_ref=float(trim_result.speed_m_s),
+    )
+    if isinstance(gains, ScheduledLQIGains):
+        pitch_ctrl: Any = ScheduledLQIPitchController(gains, ramp_wingbeats=s.ramp_wingbeats, phi0_limit=s.phi0_limit)
+    elif isinstance(gains, LQIGains):
+        pitch_ctrl = LQIPitchController(gains, **kw)
+    elif isinstance(gains, PitchGains):
+        pitch_ctrl = PitchController(gains, **kw)
+    else:
+        raise invalid("gains", type(gains).__name__, "PitchGains ('pid'), LQIGains or ScheduledLQIGains ('lqi')")
+    return pitch_ctrl, ComposedController([pitch_ctrl, FrequencyRamp(df, s.ramp_wingbeats)])
+
+
+def climb(
+    trim_result: Any,
+    df_hz: float,
+    theta_cmd_rad: float,
+    *,
+    model: str | None = None,
+    gains: PitchGains | LQIGains | ScheduledLQIGains | None = None,
+    law: str = "lqi",
+    settings: ClimbSettings | None = None,
+    wingbeats: int | None = None,
+    steps_per_wingbeat: int | None = None,
+    model_options: dict[str, Any] | None = None,
+    keep_history: bool = True,
+    progress: bool = False,
+    log: Any = None,
+) -> ClimbResult:
+    """Climb from the hover trim ``trim_result`` with the frequency raised by ``df_hz`` (Hz, >= 0) and the pitch
+    held at ``theta_cmd_rad`` (rad, nose-up); both ramp in over ``settings.ramp_wingbeats``.
+
+    ``model``: aerodynamic model name (default the trim's). ``law``: 'lqi' (default; the gain schedule of
+    :func:`gain_schedule`) or 'pid' (paper Eq. 10 with the hover gains of :func:`fwmav.control.gains_for_trim`);
+    ``gains`` overrides both. The run stops as soon as it is steady (or diverged, or saturated for good); with
+    ``keep_history`` the run is then repeated to that length to keep the full :class:`fwmav.history.History`
+    (deterministic, so identical); otherwise only the wingbeat averages are kept (``averages``). Returns a
+    :class:`ClimbResult`; failures are reported in it, not raised (bad arguments raise
+    :class:`~fwmav.errors.ConfigError`)."""
+    from fwmav.aero import make_model
+    from fwmav.control import gains_for_trim
+    from fwmav.simulate import simulate
+
+    t_start = time.perf_counter()
+    s = settings or ClimbSettings()
+    if wingbeats is not None or steps_per_wingbeat is not None:
+        s = ClimbSettings(
+            **{
+                **s.as_dict(),
+                **({"wingbeats": wingbeats} if wingbeats is not None else {}),
+                **({"steps_per_wingbeat": steps_per_wingbeat} if steps_per_wingbeat else {}),
+                "window": min(s.window, wingbeats or s.wingbeats),
+            }
+        )
+    try:
+        df = float(df_hz)
+        th_cmd = float(theta_cmd_rad)
+    except (TypeError, ValueError):
+        raise invalid("df_hz/theta_cmd_rad", (df_hz, theta_cmd_rad), "numbers (Hz, rad)") from None
+    if not math.isfinite(df) or df < 0:
+        raise invalid("df_hz", df_hz, "a frequency increase >= 0 Hz over hover (the climb starts from hover)")
+    if not math.isfinite(th_cmd) or abs(th_cmd) >= math.pi / 2:
+        raise invalid("theta_cmd_rad", theta_cmd_rad, "a pitch command within (-pi/2, pi/2) rad")
+    if getattr(trim_result, "initial_state", None) is None or not getattr(trim_result, "converged", False):
+        raise invalid(
+            "trim_result",
+            getattr(trim_result, "failure", trim_result),
+            "a converged hover trim with a periodic initial state",
+        )
+    if law not in LAWS:
+        raise invalid("law", law, f"one of {', '.join(LAWS)}")
+    model = model or trim_result.model
+    veh = trim_result.vehicle
+    if gains is None:
+        if law == "pid":
+            gains, _ = gains_for_trim(trim_result, steps_per_wingbeat=s.steps_per_wingbeat, log=log)
+        else:
+            gains = gain_schedule(
+                trim_result, df, th_cmd, steps_per_wingbeat=s.steps_per_wingbeat, sigmas=s.schedule_points
+            )
+    theta_hover = float(trim_result.body_pitch_rad)
+
+    def run(stop_when_steady: bool, length: int | None) -> tuple[Any, _Monitor, _Stop | None, Any]:
+        pitch_ctrl, ctrl = _make_controller(trim_result, gains, th_cmd, df, s)
+        mon = _Monitor(ctrl, pitch_ctrl, th_cmd, s, stop_when_steady, length)
+        aero = make_model(model, veh, **(model_options or {}))
+        if s.planar:
+            aero = SymmetricLoads(aero)
+        stop: _Stop | None = None
+        hist = None
+        try:
+            hist = simulate(
+                veh,
+                aero,
+                trim_result.initial_state,
+                wingbeats=length or s.wingbeats,
+                steps_per_wingbeat=s.steps_per_wingbeat,
+                controller=mon,
+                progress=progress,
+            )
+        except _Stop as exc:
+            stop = exc
+        except SolverError as exc:
+            stop = _Stop("solver", len(mon.rows["t_end"]), f"the simulation diverged: {exc}")
+        if hist is not None and hist.n_wingbeats > len(mon.rows["t_end"]):
+            k = hist.n_wingbeats - 1
+            from types import SimpleNamespace
+
+            mon.record(
+                SimpleNamespace(
+                    **{f: hist[f"wb_{f}"][k] for f in _AVG_FIELDS if f not in ("t_start", "t_end")},
+                    t_start=hist["wb_t_start"][k],
+                    t_end=hist["wb_t_end"][k],
+                ),
+                hist["inputs"][-1] - np.array([0.0, 0.0, 0.0, veh.kinematics.frequency]),
+            )
+        return hist, mon, stop, pitch_ctrl
+
+    hist, mon, stop, pitch_ctrl = run(True, None)
+    a = mon.arrays()
+    nwb = len(mon.rows["t_end"])
+    failure: str | None = None
+    reason = ""
+    steady_k: int | None = None
+    if stop is not None and stop.kind == "steady":
+        steady_k = stop.k
+    elif stop is None or stop.kind in ("length",):
+        steady_k = _steady_index(a, th_cmd, s, s.ramp_wingbeats + 1)
+    if stop is not None and stop.kind in ("diverged", "solver"):
+        failure, reason = "diverged", stop.reason
+    if keep_history and hist is None and nwb > 0 and failure is None:
+        hist, mon2, _, pitch_ctrl = run(False, nwb)
+    W = s.window
+    clog = pitch_ctrl.log
+    sat_frac = float(np.mean([r["saturated"] for r in clog[-W:]])) if clog else 0.0
+    res_kw: dict[str, Any] = {
+        k: None
+        for k in (
+            "epa_j_per_m",
+            "climb_rate_m_s",
+            "forward_speed_m_s",
+            "power_w",
+            "pitch_rad",
+            "phi0_rad",
+            "settling_time_s",
+            "overshoot",
+            "momentum_power_w",
+            "momentum_epa_j_per_m",
+            "figure_of_merit",
+            "epa_over_mg",
+        )
+    }
+    weight = float(veh.weight)
+    if nwb > 0:
+        kk = steady_k if steady_k is not None else nwb - 1
+        res_kw["climb_rate_m_s"] = float(a["v_G"][kk, 2])
+        res_kw["forward_speed_m_s"] = float(a["v_G"][kk, 0])
+        res_kw["power_w"] = float(a["power_positive"][kk])
+        res_kw["pitch_rad"] = float(a["euler"][kk, 1])
+        res_kw["phi0_rad"] = float(clog[min(kk, len(clog) - 1)]["phi0"]) if clog else 0.0
+        res_kw["settling_time_s"], res_kw["overshoot"] = _pitch_response(a, theta_hover, th_cmd, s)
+    if failure is None:
+        pitch_err = None if res_kw["pitch_rad"] is None else abs(res_kw["pitch_rad"] - th_cmd)
+        if steady_k is None:
+            if sat_frac > 0.5 or (pitch_err is not None and pitch_err > s.pitch_tol and sat_frac > 0):
+                failure = "no_control_authority"
+                reason = (
+                    f"the sweep bias is saturated at {math.degrees(s.phi0_limit):.0f} deg in "
+                    f"{sat_frac:.0%} of the last {W} wingbeats and the pitch is "
+                    f"{math.degrees(res_kw['pitch_rad']):.2f} deg against a command of "
+                    f"{math.degrees(th_cmd):.2f} deg: no control authority"
+                )
+            else:
+                failure = "not_steady"
+                reason = (
+                    f"no steady window of {W} wingbeats within {nwb} wingbeats (tolerance "
+                    f"{s.speed_tol_abs * 1e3:g} mm/s + {s.speed_tol_rel:.0%} on u and w, "
+                    f"{math.degrees(s.pitch_tol):g} deg on pitch)"
+                )
+        elif sat_frac > 0.5:
+            failure = "no_control_authority"
+            reason = f"steady but the sweep bias is saturated in {sat_frac:.0%} of the window"
+    if failure is None and steady_k is not None:
+        P, w = res_kw["power_w"], res_kw["climb_rate_m_s"]
+        if not w > 0:
+            failure = "not_climbing"
+            reason = f"steady but not climbing: climb rate {w * 1e3:.3f} mm/s"
+        else:
+            # Eq. 11 over wingbeat k: (P̄ T) / (w̄ T), both trapezoidal over the same samples
+            epa = P / w
+            P_id, _ = momentum_climb_power(weight, w, disk_area(veh), veh.air_density)
+            res_kw.update(
+                epa_j_per_m=epa,
+                epa_over_mg=epa / weight,
+                momentum_power_w=P_id,
+                momentum_epa_j_per_m=P_id / w,
+                figure_of_merit=(P_id / w) / epa,
+            )
+            reason = (
+                f"steady from wingbeat {steady_k} (window {W}): EPA {epa * 1e3:.3f} mJ/m = "
+                f"{epa / weight:.3f} m g; momentum bound {P_id / w * 1e3:.3f} mJ/m"
+            )
+            if epa < weight * (1 - 1e-9):
+                raise SolverError(
+                    f"physical floor violated: EPA {epa:.6g} J/m < m g = {weight:.6g} N "
+                    f"(df {df}, theta_cmd {th_cmd}): the energy bookkeeping is wrong"
+                )
+    return ClimbResult(
+        df_hz=df,
+        theta_cmd_rad=th_cmd,
+        model=str(model),
+        frequency_hz=float(veh.kinematics.frequency + df),
+        hover_frequency_hz=float(veh.kinematics.frequency),
+        hover_pitch_rad=theta_hover,
+        mass_kg=float(veh.total_mass),
+        weight_n=weight,
+        steady=steady_k is not None,
+        failure=failure,
+        reason=reason,
+        steady_from_wingbeat=steady_k,
+        wingbeats=nwb,
+        saturated_fraction=sat_frac,
+        gains=gains,
+        settings=s,
+        wall_time_s=time.perf_counter() - t_start,
+        history=hist,
+        controller_log=list(clog),
+        averages=a,
+        **res_kw,
+    )
+
+
+def _pitch_response(
+    a: dict[str, np.ndarray], theta0: float, theta_cmd: float, s: ClimbSettings
+) -> tuple[float | None, float | None]:
+    """Settling time (s from the start; the last entry of the averaged pitch into the band, ``settle_band`` of
+    the change or ``settle_band_min``) and overshoot (largest excursion past the command in the direction of the
+    change, as a fraction of the change) of the wingbeat-averaged pitch."""
+    th = a["euler"][:, 1]
+    tb = a["t_end"]
+    step = theta_cmd - theta0
+    band = max(s.settle_band * abs(step), s.settle_band_min)
+    out = np.abs(th - theta_cmd) > band
+    if out[-1]:
+        settle = None
+    else:
+        idx = np.flatnonzero(out)
+        settle = float(tb[idx[-1] + 1]) if idx.size else float(tb[0])
+    if abs(step) < 1e-9:
+        return settle, 0.0
+    past = (th - theta_cmd) * math.copysign(1.0, step)
+    return settle, float(max(0.0, np.max(past)) / abs(step))
+
+
+__all__ = [
+    "FAILURES",
+    "LAWS",
+    "ClimbSettings",
+    "ClimbResult",
+    "ClimbTrim",
+    "SymmetricLoads",
+    "climb",
+    "climb_trim",
+    "gain_schedule",
+    "disk_area",
+    "momentum_climb_power",
+    "epa_over_wingbeat",
+]

@@ -1,0 +1,109 @@
+"""``fwmav climb``: one climb from hover trim with the pitch controller (paper §4, Fig. 6)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "climb",
+        help="simulate a climb from hover: frequency raised by --df, pitch held at --theta-cmd; EPA, figures",
+        description=(
+            "Trim the vehicle in hover, design the pitch gains (printed), raise the flapping frequency by --df and "
+            "hold the pitch command with the PID of paper Eq. 10 until the climb is steady; report the EPA "
+            "(paper Eq. 11, positive power only), climb rate, forward speed, mean power, the pitch response and "
+            "the physical floors (EPA >= m g, momentum theory). Writes DIR/climb.json, DIR/climb_history.npz, "
+            "DIR/climb_history_wingbeats.csv, DIR/hover_trim.json and DIR/climb_trajectory.png (paper Fig. 6). "
+            "Angles take a unit suffix (10deg, 0.2rad; default rad). Exit status 0 for a steady climb, 1 when the "
+            "climb fails (diverged, no control authority, not steady: reported with its reason), 2 for bad input."
+        ),
+    )
+    p.add_argument("--df", default="4", metavar="HZ", help="frequency increase over hover, Hz (default 4)")
+    p.add_argument("--theta-cmd", default="10deg", metavar="ANGLE", help="pitch command (default 10deg)")
+    p.add_argument("--vehicle", metavar="TOML", help="vehicle file (default: the built-in hawkmoth)")
+    p.add_argument("--model", default="quasi-steady", choices=["quasi-steady", "uvlm"], help="aerodynamic model")
+    p.add_argument("--wingbeats", type=int, default=None, help="largest number of wingbeats (default 150)")
+    p.add_argument("--steps-per-wingbeat", type=int, default=None, help="time steps per wingbeat (default 24)")
+    p.add_argument(
+        "--law",
+        default="lqi",
+        choices=["lqi", "pid"],
+        help="pitch control law: 'lqi' (gain schedule along the trimmed climb, default) or 'pid' "
+        "(paper Eq. 10 with the hover gains)",
+    )
+    p.add_argument("--out", metavar="DIR", default="fwmav-climb", help="output folder (default ./fwmav-climb)")
+    p.add_argument("--json", action="store_true", help="print the result as JSON")
+    p.add_argument("--no-plots", action="store_true", help="skip the figure")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=run)
+
+
+def parse_one(text: str, option: str, units: dict[str, float]) -> float:
+    from fwmav.errors import invalid
+    from fwmav.sweep import parse_range
+
+    vals = parse_range(str(text), option, units)
+    if len(vals) != 1:
+        raise invalid(option, text, "a single value")
+    return float(vals[0])
+
+
+def run(args: argparse.Namespace) -> int:
+    import sys
+
+    from fwmav.climb import ClimbSettings, climb, gain_schedule
+    from fwmav.design import check_grid, hover_control
+    from fwmav.sweep import ANGLE_UNITS, FREQUENCY_UNITS
+    from fwmav.trim import TrimSettings, trim
+    from fwmav.vehicle import hawkmoth, load_vehicle
+
+    df = parse_one(args.df, "--df", FREQUENCY_UNITS)
+    theta = parse_one(args.theta_cmd, "--theta-cmd", ANGLE_UNITS)
+    vehicle = load_vehicle(args.vehicle) if args.vehicle else hawkmoth()
+    kw = {}
+    if args.wingbeats is not None:
+        kw["wingbeats"] = args.wingbeats
+    if args.steps_per_wingbeat is not None:
+        kw["steps_per_wingbeat"] = args.steps_per_wingbeat
+    settings = ClimbSettings(**kw) if kw else ClimbSettings()
+    if settings.window > settings.wingbeats:
+        settings.window = settings.wingbeats
+    say = (lambda s: None) if args.json else (lambda s: print(s, file=sys.stderr))
+    hover = trim(vehicle, 0.0, model=args.model, settings=TrimSettings(steps_per_wingbeat=settings.steps_per_wingbeat))
+    check_grid([df], [theta], hover.frequency_hz)
+    if not hover.converged:
+        from fwmav.errors import SolverError
+
+        raise SolverError(f"the hover trim did not converge: {hover.failure}")
+    pid, hover_point, _ = hover_control(hover, steps_per_wingbeat=settings.steps_per_wingbeat)
+    say("paper Eq. 10 at hover: " + pid.report())
+    if args.law == "lqi":
+        gains = gain_schedule(
+            hover,
+            df,
+            theta,
+            sigmas=settings.schedule_points,
+            steps_per_wingbeat=settings.steps_per_wingbeat,
+            hover_point=hover_point,
+        )
+    else:
+        gains = pid
+    say(gains.report())
+    res = climb(hover, df, theta, model=args.model, gains=gains, settings=settings, progress=not args.no_progress)
+    out = Path(args.out)
+    res.save(out)
+    hover.save(out / "hover_trim.json")
+    if not args.no_plots:
+        res.plot(out / "climb_trajectory.png")
+    if args.json:
+        print(json.dumps(res.summary(), indent=2))
+    else:
+        print(res.report())
+        print(f"-> {out}/")
+    return 0 if res.ok else 1
+
+
+__all__ = ["register", "run", "parse_one"]

@@ -1,0 +1,71 @@
+"""``fwmav design``: the whole climbing-trajectory design on the built-in hawkmoth (or a vehicle file)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    from fwmav.sweep import add_runner_arguments
+
+    p = sub.add_parser(
+        "design",
+        help="the whole pipeline: hover and cruise trims, EPA grid, designed climb, table, figures, summary.json",
+        description=(
+            "Hover trim, 3 m/s cruise trim, pitch gains, the EPA grid (df 1:7:1 Hz x theta_cmd 0:theta_hover:0.2 "
+            "rad unless overridden; resumable), the constraints of paper Eqs. 13-15, the designed point and its "
+            "trajectory. Writes to DIR: summary.json (hover, cruise, points, designed, mass_kg, ...), "
+            "summary.txt, epa_map.png, designed_trajectory.png, hover_trim.json/.png, cruise_trim.json, "
+            "designed/ and the grid store (results.sqlite, histories/)."
+        ),
+    )
+    p.add_argument("--out", metavar="DIR", default="fwmav-design", help="output folder (default ./fwmav-design)")
+    p.add_argument("--vehicle", metavar="TOML", help="vehicle file (default: the built-in hawkmoth)")
+    p.add_argument("--model", default="quasi-steady", choices=["quasi-steady", "uvlm"], help="aerodynamic model")
+    p.add_argument("--df", default=None, metavar="RANGE", help="frequency increases, Hz (default 1:7:1)")
+    p.add_argument("--theta-cmd", default=None, metavar="RANGE", help="pitch commands (default 0:theta_hover:0.2rad)")
+    p.add_argument("--wingbeats", type=int, default=None, help="largest number of wingbeats per climb (default 150)")
+    p.add_argument("--steps-per-wingbeat", type=int, default=None, help="time steps per wingbeat (default 24)")
+    p.add_argument(
+        "--law",
+        default="lqi",
+        choices=["lqi", "pid"],
+        help="pitch control law: 'lqi' (gain schedule along the trimmed climb, default) or 'pid' (paper "
+        "Eq. 10 with the hover gains)",
+    )
+    p.add_argument("--json", action="store_true", help="print summary.json")
+    p.add_argument("--no-plots", action="store_true", help="skip the figures")
+    add_runner_arguments(p)
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    import json
+
+    from fwmav.commands.grid import settings_from_args
+    from fwmav.design import run_design
+    from fwmav.sweep import ANGLE_UNITS, FREQUENCY_UNITS, parse_range, runner_kwargs
+    from fwmav.vehicle import hawkmoth, load_vehicle
+
+    df = None if args.df is None else parse_range(args.df, "--df", FREQUENCY_UNITS)
+    theta = None if args.theta_cmd is None else parse_range(args.theta_cmd, "--theta-cmd", ANGLE_UNITS)
+    vehicle = load_vehicle(args.vehicle) if args.vehicle else hawkmoth()
+    say = (lambda s: None) if args.json else (lambda s: print(s, file=sys.stderr))
+    res = run_design(
+        args.out,
+        vehicle=vehicle,
+        model=args.model,
+        df_values=df,
+        theta_values=theta,
+        settings=settings_from_args(args),
+        plots=not args.no_plots,
+        law=args.law,
+        log=say,
+        **runner_kwargs(args),
+    )
+    if args.json:
+        print(json.dumps(res.summary(), indent=2, default=str))
+    else:
+        print(res.report())
+    return 0

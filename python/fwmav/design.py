@@ -1,0 +1,758 @@
+"""The climbing-trajectory design (paper §4): the EPA grid over (Δf, θ_cmd), its constraints and the chosen point.
+
+Pipeline (:func:`run_design`, the ``fwmav design`` command): hover trim, cruise trim at 3 m/s (the reference of the
+power constraint), the controllers at hover (:func:`hover_control`: the paper's Eq.-10 gains, reported, and the
+hover design point of every climb's LQI gain schedule), the grid of climbs
+(:func:`run_grid` through the resumable sweep runner :func:`fwmav.sweep.run_sweep`), the constraints, the designed
+point, its trajectory (re-simulated and plotted), a summary table, the figures and ``summary.json``.
+
+Constraints (paper Eqs. 13-15), evaluated on every grid point (:func:`evaluate_constraints`):
+
+- Eq. 13 ``f_hover + 1 ≤ f ≤ f_hover + 7`` Hz, i.e. ``1 ≤ Δf ≤ 7``;
+- Eq. 14 ``0 ≤ θ_cmd ≤ θ_hover``;
+- Eq. 15 ``P < 2 P_cruise`` with P the mean positive mechanical power (Eq. 12) of the steady climb and P_cruise
+  that of the trimmed 3 m/s cruise;
+- and the climb itself must be steady (no failure mode of :mod:`fwmav.climb`: diverged, no control authority,
+  not steady, not climbing), with EPA ≥ m g (asserted: a violation is a bug, not an infeasible point).
+
+A point is ``feasible`` when all hold; otherwise ``reason`` names every violated constraint with its numbers.
+
+**Designed point** (the documented rule, :func:`choose_design`): among the feasible points, the one of lowest
+EPA whose margins exceed :data:`MARGIN` (10 %) on what a small model change could violate: the power
+(``P ≤ (1 - MARGIN) · 2 P_cruise``), the sweep bias (``|φ0| ≤ (1 - MARGIN) · φ0_limit``, away from saturation) and
+the pitch tracking (steady pitch error below half the steady tolerance). The frequency and pitch bounds (Eqs.
+13-14) are the grid's own bounds and need no margin. If no feasible point has the margins, the feasible point of
+lowest EPA is chosen and the summary says so; if none is feasible, ``designed`` is None with the reason.
+
+Units: SI inside; degrees only in printed tables and ``*_deg`` keys.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from fwmav.errors import ConfigError, invalid
+
+#: relative margin the designed point must keep on the power constraint and the sweep-bias saturation
+MARGIN = 0.10
+#: cruise speed of the power constraint (paper Eq. 15), m/s
+CRUISE_SPEED = 3.0
+#: paper Eq. 13 bounds on Δf, Hz
+DF_MIN, DF_MAX = 1.0, 7.0
+#: default grid steps (paper §4)
+DF_STEP = 1.0
+THETA_STEP = 0.2
+
+
+@dataclass
+class GridPointFn:
+    """The picklable point function of the grid: ``fn({'df_hz': ..., 'theta_cmd_rad': ...}) -> dict``.
+
+    Holds the hover trim, the shared hover design point of the gain schedule (or the PID gains with
+    ``law='pid'``) and the climb settings (all picklable), so each worker designs only its own climb's schedule.
+    The result holds the scalars of :meth:`fwmav.climb.ClimbResult.summary` (minus the coordinates), the schedule's
+    design points (``schedule``) and, as arrays stored in the point's ``.npz``, the wingbeat averages of the run
+    (``wb_t_start``, ``wb_t_end``, ``wb_v_G``, ``wb_omega_b``, ``wb_euler``, ``wb_position_G``,
+    ``wb_power_positive``, ``wb_inputs``)."""
+
+    hover: Any
+    control: Any
+    settings: Any
+    model: str = "quasi-steady"
+    law: str = "lqi"
+
+    def __call__(self, point: dict[str, Any]) -> dict[str, Any]:
+        from fwmav.climb import climb, gain_schedule
+
+        df, th = float(point["df_hz"]), float(point["theta_cmd_rad"])
+        s = self.settings
+        if self.law == "lqi":
+            gains = gain_schedule(
+                self.hover,
+                df,
+                th,
+                sigmas=s.schedule_points,
+                steps_per_wingbeat=s.steps_per_wingbeat,
+                hover_point=self.control,
+            )
+        else:
+            gains = self.control
+        r = climb(self.hover, df, th, model=self.model, gains=gains, settings=s, keep_history=False)
+        out = r.summary()
+        for k in ("df_hz", "theta_cmd_rad"):
+            out.pop(k, None)
+        if hasattr(gains, "points"):
+            out["schedule"] = [
+                {k: v for k, v in p.as_dict().items() if k != "gains"}
+                | {"K": p.gains.K.tolist(), "spectral_radius": p.gains.spectral_radius}
+                for p in gains.points
+            ]
+        for name, arr in r.averages.items():
+            out[f"wb_{name}"] = np.asarray(arr)
+        return out
+
+
+def default_theta_range(theta_hover: float, step: float = THETA_STEP) -> np.ndarray:
+    """``0 : θ_hover : step`` (rad), inclusive of the last step that does not pass θ_hover."""
+    n = int(math.floor(theta_hover / step + 1e-9))
+    return np.array([round(i * step, 12) for i in range(n + 1)])
+
+
+def check_grid(df: np.ndarray, theta: np.ndarray, hover_frequency: float) -> None:
+    """Bad grids raise :class:`ConfigError`: a frequency below hover (Δf < 0) or not positive, a pitch command
+    outside (-90°, 90°)."""
+    for v in np.asarray(df, dtype=float):
+        if v < 0:
+            raise invalid(
+                "--df",
+                float(v),
+                f"a frequency increase >= 0 Hz over hover (f_hover = "
+                f"{hover_frequency:.3f} Hz; the climb starts from hover)",
+            )
+        if hover_frequency + v <= 0:
+            raise invalid("--df", float(v), "a flapping frequency f_hover + df > 0 Hz")
+    for v in np.asarray(theta, dtype=float):
+        if not abs(v) < math.pi / 2:
+            raise invalid("--theta-cmd", float(v), "pitch commands within (-90, 90) deg")
+
+
+def hover_control(hover: Any, *, steps_per_wingbeat: int | None = None) -> tuple[Any, Any, Any]:
+    """The controllers at the hover trim, from one identified wingbeat map
+    (:func:`fwmav.control.identify_wingbeat_map`): the paper's Eq.-10 PID gains
+    (:func:`fwmav.control.design_pitch_gains`, reported for reference) and the LQI design point σ = 0 shared by
+    every climb's gain schedule. Returns ``(pid_gains, hover_point, wingbeat_map)``."""
+    from fwmav.control import SchedulePoint, design_lqi, design_pitch_gains, identify_wingbeat_map
+
+    wmap = identify_wingbeat_map(hover, steps_per_wingbeat=steps_per_wingbeat)
+    pid = design_pitch_gains(wmap)
+    pa = (hover.periodic or {}).get("first_wingbeat_averages", {})
+    point = SchedulePoint(
+        0.0,
+        float(pa.get("u_m_s", hover.speed_m_s)),
+        float(pa.get("w_m_s", 0.0)),
+        float(hover.body_pitch_rad),
+        0.0,
+        design_lqi(wmap),
+    )
+    return pid, point, wmap
+
+
+def sweep_config(hover: Any, control: Any, settings: Any, model: str, law: str = "lqi") -> dict[str, Any]:
+    """What determines a grid point's result, for the store's fingerprint: the vehicle (name, source, masses,
+    geometry, base kinematics), the hover trim, the controller, the climb settings and the model."""
+    v = hover.vehicle
+    k = v.kinematics
+    ctrl = control.gains.K.tolist() if hasattr(control, "gains") else [control.k1, control.k2, control.k3, control.ku]
+    return {
+        "kind": "fwmav-climb-grid-1",
+        "vehicle": {
+            "name": v.name,
+            "source": v.source,
+            "total_mass_kg": v.total_mass,
+            "body_mass_kg": v.body.mass,
+            "inertia_b": np.asarray(v.body.inertia_b).tolist(),
+            "wing_length_m": v.planform.span,
+            "wing_area_m2": v.planform.area,
+            "hinge_b": np.asarray(v.r_hinge_b).tolist(),
+            "stroke_plane_angle_rad": v.stroke_plane_angle,
+            "gravity": v.gravity,
+            "air_density": v.air_density,
+        },
+        "hover": {
+            "frequency_hz": hover.frequency_hz,
+            "body_pitch_rad": hover.body_pitch_rad,
+            "kinematics": {
+                "sweep": [k.sweep.a0, *k.sweep.a, *k.sweep.b],
+                "elevation": [k.elevation.a0, *k.elevation.a, *k.elevation.b],
+                "rotation": [k.rotation.a0, *k.rotation.a, *k.rotation.b],
+            },
+        },
+        "law": law,
+        "controller": ctrl,
+        "settings": settings.as_dict(),
+        "model": model,
+    }
+
+
+def run_grid(
+    hover: Any,
+    df_values: np.ndarray,
+    theta_values: np.ndarray,
+    out_dir: str | Path,
+    *,
+    control: Any = None,
+    law: str = "lqi",
+    settings: Any = None,
+    model: str = "quasi-steady",
+    workers: int | None = None,
+    scheduler: str | None = None,
+    progress: bool = True,
+    retry_failed: bool = False,
+) -> Any:
+    """Run the climbs of the grid through :func:`fwmav.sweep.run_sweep` (resumable in ``out_dir``); returns its
+    :class:`fwmav.sweep.SweepResult`. ``control``: the hover design point of the schedule (``law='lqi'``) or the
+    PID gains (``law='pid'``); default from :func:`hover_control`. The folder's fingerprint is
+    :func:`sweep_config`: a folder made for another vehicle, model, controller or settings raises
+    :class:`ConfigError`."""
+    from fwmav.climb import LAWS, ClimbSettings
+    from fwmav.sweep import grid_points, run_sweep
+
+    if law not in LAWS:
+        raise invalid("law", law, f"one of {', '.join(LAWS)}")
+    df_values = np.asarray(df_values, dtype=float)
+    theta_values = np.asarray(theta_values, dtype=float)
+    check_grid(df_values, theta_values, hover.frequency_hz)
+    settings = settings or ClimbSettings()
+    if control is None:
+        pid, point, _ = hover_control(hover, steps_per_wingbeat=settings.steps_per_wingbeat)
+        control = point if law == "lqi" else pid
+    points = grid_points({"df_hz": df_values, "theta_cmd_rad": theta_values})
+    fn = GridPointFn(hover, control, settings, model, law)
+    return run_sweep(
+        points,
+        fn,
+        out_dir,
+        sweep_config(hover, control, settings, model, law),
+        workers=workers,
+        scheduler=scheduler,
+        progress=progress,
+        retry_failed=retry_failed,
+    )
+
+
+# --- constraints and the choice ---------------------------------------------------------------------------------
+
+
+@dataclass
+class GridPoint:
+    """One evaluated grid point (SI; ``None`` where undefined). ``feasible`` and ``reason`` from
+    :func:`evaluate_constraints`; ``margins``: relative margins of the constraints (positive = inside)."""
+
+    df_hz: float
+    theta_cmd_rad: float
+    epa_j_per_m: float | None
+    climb_rate_m_s: float | None
+    forward_speed_m_s: float | None
+    power_w: float | None
+    feasible: bool
+    reason: str
+    failure: str | None
+    status: str
+    epa_over_mg: float | None = None
+    momentum_epa_j_per_m: float | None = None
+    figure_of_merit: float | None = None
+    settling_time_s: float | None = None
+    overshoot: float | None = None
+    phi0_rad: float | None = None
+    pitch_rad: float | None = None
+    margins: dict[str, float] = field(default_factory=dict)
+    has_margin: bool = False
+
+    def as_dict(self) -> dict[str, Any]:
+        d = dict(self.__dict__)
+        d["theta_cmd_deg"] = math.degrees(self.theta_cmd_rad)
+        return d
+
+
+def evaluate_constraints(
+    rows: list[dict[str, Any]],
+    hover_pitch: float,
+    cruise_power: float,
+    weight: float,
+    phi0_limit: float,
+    pitch_tol: float,
+) -> list[GridPoint]:
+    """The constraints of the paper (module docstring) on the stored rows of a grid sweep."""
+    out = []
+    p_max = 2.0 * cruise_power
+    for row in rows:
+        df, th = float(row["df_hz"]), float(row["theta_cmd_rad"])
+        reasons = []
+        if row.get("status") != "done":
+            err = (row.get("error") or "").strip().splitlines()
+            out.append(
+                GridPoint(
+                    df,
+                    th,
+                    None,
+                    None,
+                    None,
+                    None,
+                    False,
+                    "the point failed: " + (err[-1] if err else "no error recorded"),
+                    "error",
+                    str(row.get("status")),
+                )
+            )
+            continue
+        failure = row.get("failure")
+        if failure:
+            reasons.append(f"{failure}: {row.get('reason')}")
+        if not (DF_MIN - 1e-9 <= df <= DF_MAX + 1e-9):
+            reasons.append(f"Eq. 13: df = {df:g} Hz outside [{DF_MIN:g}, {DF_MAX:g}] Hz")
+        if not (-1e-12 <= th <= hover_pitch + 1e-12):
+            reasons.append(
+                f"Eq. 14: theta_cmd = {math.degrees(th):.2f} deg outside [0, theta_hover = "
+                f"{math.degrees(hover_pitch):.2f}] deg"
+            )
+        P = row.get("power_w")
+        epa = row.get("epa_j_per_m")
+        if failure is None and P is not None and not P < p_max:
+            reasons.append(f"Eq. 15: P = {P * 1e3:.2f} mW >= 2 P_cruise = {p_max * 1e3:.2f} mW")
+        if epa is not None and epa < weight * (1 - 1e-9):
+            raise ConfigError(f"physical floor violated at df {df}, theta {th}: EPA {epa} < m g {weight}")
+        margins: dict[str, float] = {}
+        if P is not None:
+            margins["power"] = 1.0 - P / p_max
+        phi = row.get("phi0_rad")
+        if phi is not None:
+            margins["sweep_bias"] = 1.0 - abs(phi) / phi0_limit
+        pit = row.get("pitch_rad")
+        if pit is not None:
+            margins["pitch_tracking"] = 1.0 - abs(pit - th) / pitch_tol
+        feasible = not reasons
+        has_margin = (
+            feasible
+            and margins.get("power", -1) >= MARGIN
+            and margins.get("sweep_bias", -1) >= MARGIN
+            and margins.get("pitch_tracking", -1) >= 0.5
+        )
+        out.append(
+            GridPoint(
+                df,
+                th,
+                epa,
+                row.get("climb_rate_m_s"),
+                row.get("forward_speed_m_s"),
+                P,
+                feasible,
+                "feasible" if feasible else "; ".join(reasons),
+                failure,
+                "done",
+                epa_over_mg=row.get("epa_over_mg"),
+                momentum_epa_j_per_m=row.get("momentum_epa_j_per_m"),
+                figure_of_merit=row.get("figure_of_merit"),
+                settling_time_s=row.get("settling_time_s"),
+                overshoot=row.get("overshoot"),
+                phi0_rad=phi,
+                pitch_rad=pit,
+                margins=margins,
+                has_margin=has_margin,
+            )
+        )
+    return out
+
+
+def choose_design(points: list[GridPoint]) -> tuple[GridPoint | None, str]:
+    """The designed point by the documented rule (module docstring) and a sentence saying how it was chosen."""
+    feas = [p for p in points if p.feasible and p.epa_j_per_m is not None]
+    if not feas:
+        return None, "no feasible grid point: nothing to design (see the reasons of the points)"
+    with_margin = [p for p in feas if p.has_margin]
+    if with_margin:
+        best = min(with_margin, key=lambda p: p.epa_j_per_m)
+        return best, (
+            f"lowest EPA among the {len(with_margin)} feasible points with margins >= {MARGIN:.0%} on "
+            f"power and sweep bias and pitch error below half the tolerance"
+        )
+    best = min(feas, key=lambda p: p.epa_j_per_m)
+    return best, (f"no feasible point keeps the {MARGIN:.0%} margins: lowest EPA among the {len(feas)} feasible points")
+
+
+def trend_check(points: list[GridPoint], feasible_only: bool = True) -> dict[str, Any]:
+    """The paper's trends: EPA falls as θ_cmd falls (at fixed Δf) and as Δf rises (at fixed θ_cmd), over the
+    feasible points (or, ``feasible_only=False``, every steady climb). Counts the neighbour pairs that agree and
+    lists the ones that do not."""
+    feas = {
+        (p.df_hz, p.theta_cmd_rad): p.epa_j_per_m
+        for p in points
+        if (p.feasible or not feasible_only) and p.epa_j_per_m is not None
+    }
+    dfs = sorted({k[0] for k in feas})
+    ths = sorted({k[1] for k in feas})
+    agree = {"theta": 0, "df": 0}
+    total = {"theta": 0, "df": 0}
+    against: list[str] = []
+    for d in dfs:
+        col = [(t, feas[(d, t)]) for t in ths if (d, t) in feas]
+        for (t0, e0), (t1, e1) in zip(col, col[1:], strict=False):
+            total["theta"] += 1
+            if e0 <= e1:
+                agree["theta"] += 1
+            else:
+                against.append(f"df {d:g}: EPA({t0:.2f} rad) {e0 * 1e3:.2f} > EPA({t1:.2f} rad) {e1 * 1e3:.2f}")
+    for t in ths:
+        row = [(d, feas[(d, t)]) for d in dfs if (d, t) in feas]
+        for (d0, e0), (d1, e1) in zip(row, row[1:], strict=False):
+            total["df"] += 1
+            if e1 <= e0:
+                agree["df"] += 1
+            else:
+                against.append(f"theta {t:.2f}: EPA(df {d1:g}) {e1 * 1e3:.2f} > EPA(df {d0:g}) {e0 * 1e3:.2f}")
+    return {
+        "lower_theta_lower_epa": [agree["theta"], total["theta"]],
+        "higher_df_lower_epa": [agree["df"], total["df"]],
+        "exceptions": against,
+    }
+
+
+def grid_table(points: list[GridPoint]) -> str:
+    """A fixed-width table of the grid (one row per point)."""
+    head = (
+        f"{'df[Hz]':>7} {'theta[deg]':>10} {'EPA[mJ/m]':>10} {'EPA/mg':>7} {'w[m/s]':>7} {'u[m/s]':>7} "
+        f"{'P[mW]':>7} {'FoM':>6}  feasible / reason"
+    )
+    lines = [head, "-" * len(head)]
+
+    def f(v: Any, fmt: str, s: float = 1.0) -> str:
+        return "-" if v is None else format(v * s, fmt)
+
+    for p in points:
+        reason = "yes" if p.feasible else "no: " + p.reason
+        if len(reason) > 110:
+            reason = reason[:107] + "..."
+        lines.append(
+            f"{p.df_hz:7.2f} {math.degrees(p.theta_cmd_rad):10.2f} {f(p.epa_j_per_m, '10.3f', 1e3):>10} "
+            f"{f(p.epa_over_mg, '7.3f'):>7} {f(p.climb_rate_m_s, '7.3f'):>7} {f(p.forward_speed_m_s, '7.3f'):>7} "
+            f"{f(p.power_w, '7.2f', 1e3):>7} {f(p.figure_of_merit, '6.3f'):>6}  {reason}"
+        )
+    return "\n".join(lines)
+
+
+def plot_epa_map(points: list[GridPoint], path: str | Path, designed: GridPoint | None = None, title: str = "") -> Path:
+    """The EPA map (paper Fig. 5): EPA (mJ/m) over Δf and θ_cmd for every steady climb (colour and value),
+    infeasible points marked by a red cross and the first words of their reason (e.g. 'Eq. 15', 'diverged'), the
+    designed point starred."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    dfs = sorted({p.df_hz for p in points})
+    ths = sorted({p.theta_cmd_rad for p in points})
+    Z = np.full((len(ths), len(dfs)), np.nan)
+    for p in points:
+        if p.epa_j_per_m is not None:
+            Z[ths.index(p.theta_cmd_rad), dfs.index(p.df_hz)] = p.epa_j_per_m * 1e3
+    fig, ax = plt.subplots(figsize=(8.5, 5.5))
+    if np.any(np.isfinite(Z)):
+        x = np.array(dfs)
+        y = np.degrees(ths)
+        im = ax.pcolormesh(_edges(x), _edges(y), np.ma.masked_invalid(Z), shading="flat", cmap="viridis_r")
+        fig.colorbar(im, ax=ax, label="EPA (mJ/m), steady climbs")
+        for i, t in enumerate(ths):
+            for j, d in enumerate(dfs):
+                if np.isfinite(Z[i, j]):
+                    ax.text(d, math.degrees(t) + 1.2, f"{Z[i, j]:.1f}", ha="center", va="bottom", fontsize=7, color="k")
+    for p in points:
+        if not p.feasible:
+            code = (p.failure or p.reason.split(":")[0]).replace("_", " ")
+            ax.plot(p.df_hz, math.degrees(p.theta_cmd_rad), "x", color="r")
+            ax.annotate(
+                code,
+                (p.df_hz, math.degrees(p.theta_cmd_rad)),
+                fontsize=6,
+                color="r",
+                xytext=(3, -8),
+                textcoords="offset points",
+            )
+        else:
+            ax.plot(p.df_hz, math.degrees(p.theta_cmd_rad), "o", mfc="none", mec="w")
+    if designed is not None:
+        ax.plot(
+            designed.df_hz,
+            math.degrees(designed.theta_cmd_rad),
+            "*",
+            ms=18,
+            mfc="none",
+            mec="orange",
+            mew=2,
+            label="designed",
+        )
+        ax.legend(loc="upper right")
+    ax.set(
+        xlabel="frequency increase df (Hz)",
+        ylabel="pitch command (deg)",
+        title=title or "energy per unit altitude (paper Fig. 5); o feasible, x infeasible (reason)",
+    )
+    fig.tight_layout()
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=120)
+    plt.close(fig)
+    return out
+
+
+def _edges(c: np.ndarray) -> np.ndarray:
+    c = np.asarray(c, dtype=float)
+    if c.size == 1:
+        return np.array([c[0] - 0.5, c[0] + 0.5])
+    mid = 0.5 * (c[1:] + c[:-1])
+    return np.concatenate([[c[0] - (mid[0] - c[0])], mid, [c[-1] + (c[-1] - mid[-1])]])
+
+
+# --- the whole pipeline ---------------------------------------------------------------------------------------
+
+
+@dataclass
+class DesignResult:
+    """Everything ``fwmav design`` produced (see :meth:`summary` for the JSON)."""
+
+    hover: Any
+    cruise: Any
+    gains: Any
+    wingbeat_map: Any
+    points: list[GridPoint]
+    designed: GridPoint | None
+    rule: str
+    designed_climb: Any
+    trends: dict[str, Any]
+    sweep: Any
+    out_dir: Path
+    timings: dict[str, float]
+    model: str
+    pid: Any = None
+
+    def summary(self) -> dict[str, Any]:
+        v = self.hover.vehicle
+        return {
+            "format": "fwmav-design-1",
+            "model": self.model,
+            "vehicle": v.name,
+            "mass_kg": float(v.total_mass),
+            "weight_n": float(v.weight),
+            "hover": self.hover.summary(),
+            "cruise": self.cruise.summary(),
+            "cruise_power_w": float(self.cruise.power_w),
+            "power_limit_w": 2.0 * float(self.cruise.power_w),
+            "gains": self.gains.as_dict(),
+            "pid_gains_eq10": None if self.pid is None else self.pid.as_dict(),
+            "wingbeat_map": None if self.wingbeat_map is None else self.wingbeat_map.as_dict(),
+            "points": [_json_point(p) for p in self.points],
+            "designed": None if self.designed is None else _json_point(self.designed),
+            "designed_rule": self.rule,
+            "designed_climb": None if self.designed_climb is None else self.designed_climb.summary(),
+            "trends": self.trends,
+            "sweep": None
+            if self.sweep is None
+            else {
+                "total": self.sweep.total,
+                "computed": self.sweep.computed,
+                "skipped": self.sweep.skipped,
+                "done": self.sweep.done,
+                "failed": self.sweep.failed,
+                "wall_s": self.sweep.wall_s,
+                "backend": self.sweep.backend,
+            },
+            "timings_s": self.timings,
+        }
+
+    def report(self) -> str:
+        h, c = self.hover, self.cruise
+        lines = [
+            f"fwmav design ({self.model}) of {h.vehicle.name}: mass {h.vehicle.total_mass * 1e3:.3f} g, "
+            f"m g = {h.vehicle.weight * 1e3:.3f} mN",
+            f"hover trim:  f = {h.frequency_hz:.3f} Hz, pitch {h.body_pitch_deg:.2f} deg, P = {h.power_w * 1e3:.2f} mW",
+            f"cruise trim: {c.speed_m_s:g} m/s, f = {c.frequency_hz:.3f} Hz, pitch {c.body_pitch_deg:.2f} deg, "
+            f"P_cruise = {c.power_w * 1e3:.2f} mW -> power limit 2 P_cruise = {2 * c.power_w * 1e3:.2f} mW",
+            self.gains.report(),
+            *([] if self.pid is None else ["paper Eq. 10 for reference: " + self.pid.report()]),
+            "",
+            grid_table(self.points),
+            "",
+            *[
+                f"trends over the {k} points: lower theta -> lower EPA in {v['lower_theta_lower_epa'][0]}/"
+                f"{v['lower_theta_lower_epa'][1]} neighbour pairs; higher df -> lower EPA in "
+                f"{v['higher_df_lower_epa'][0]}/{v['higher_df_lower_epa'][1]}"
+                + (f" (exceptions: {'; '.join(v['exceptions'])})" if v["exceptions"] else "")
+                for k, v in self.trends.items()
+            ],
+        ]
+        d = self.designed
+        if d is None:
+            lines.append(f"designed point: none ({self.rule})")
+        else:
+            lines.append(
+                f"designed point: df = {d.df_hz:g} Hz, theta_cmd = {math.degrees(d.theta_cmd_rad):.2f} deg "
+                f"({d.theta_cmd_rad:.3f} rad): EPA {d.epa_j_per_m * 1e3:.3f} mJ/m ({d.epa_over_mg:.3f} m g), "
+                f"climb rate {d.climb_rate_m_s:.3f} m/s, forward speed {d.forward_speed_m_s:.3f} m/s, "
+                f"P {d.power_w * 1e3:.2f} mW; margins "
+                + ", ".join(f"{k} {v:.0%}" for k, v in d.margins.items())
+                + f"; momentum bound {d.momentum_epa_j_per_m * 1e3:.3f} mJ/m (FoM {d.figure_of_merit:.3f})"
+            )
+            lines.append(f"  rule: {self.rule}")
+        lines.append("timings: " + ", ".join(f"{k} {v:.1f} s" for k, v in self.timings.items()))
+        lines.append(f"output: {self.out_dir}/")
+        return "\n".join(lines)
+
+
+def _json_point(p: GridPoint) -> dict[str, Any]:
+    d = p.as_dict()
+    return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in d.items()}
+
+
+def run_design(
+    out_dir: str | Path,
+    *,
+    vehicle: Any = None,
+    model: str = "quasi-steady",
+    df_values: np.ndarray | None = None,
+    theta_values: np.ndarray | None = None,
+    settings: Any = None,
+    trim_steps_per_wingbeat: int | None = None,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    progress: bool = True,
+    retry_failed: bool = False,
+    plots: bool = True,
+    law: str = "lqi",
+    log: Any = None,
+) -> DesignResult:
+    """The whole pipeline (module docstring) into ``out_dir``: ``hover_trim.json``, ``cruise_trim.json``,
+    ``results.sqlite`` + ``histories/`` (the grid, resumable), ``designed/`` (the designed climb: ``climb.json``,
+    its history), ``epa_map.png``, ``designed_trajectory.png``, ``summary.txt`` and ``summary.json``."""
+    from fwmav.climb import ClimbSettings, climb
+    from fwmav.trim import TrimSettings, trim
+    from fwmav.vehicle import hawkmoth
+
+    say = log or (lambda s: None)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    settings = settings or ClimbSettings()
+    vehicle = vehicle or hawkmoth()
+    timings: dict[str, float] = {}
+    t0 = time.perf_counter()
+    ts = TrimSettings(steps_per_wingbeat=int(trim_steps_per_wingbeat or settings.steps_per_wingbeat))
+    hover = trim(vehicle, 0.0, model=model, settings=ts)
+    if not hover.converged:
+        raise ConfigError(f"invalid vehicle for the design: the hover trim did not converge ({hover.failure})")
+    hover.save(out / "hover_trim.json")
+    timings["hover_trim"] = time.perf_counter() - t0
+    say(
+        f"hover trim: f = {hover.frequency_hz:.3f} Hz, pitch {hover.body_pitch_deg:.2f} deg, "
+        f"P = {hover.power_w * 1e3:.2f} mW ({timings['hover_trim']:.1f} s)"
+    )
+    t1 = time.perf_counter()
+    cruise = trim(
+        vehicle,
+        CRUISE_SPEED,
+        model=model,
+        settings=TrimSettings(steps_per_wingbeat=ts.steps_per_wingbeat, periodic="none"),
+        seed=hover,
+    )
+    if not cruise.converged:
+        from fwmav.trim import trim_family
+
+        say(f"cruise trim from hover did not converge ({cruise.failure}); continuation 0-3 m/s")
+        cruise = trim_family(
+            [1.0, 2.0, CRUISE_SPEED],
+            vehicle,
+            model=model,
+            settings=TrimSettings(steps_per_wingbeat=ts.steps_per_wingbeat, periodic="none"),
+        )[-1]
+    cruise.save(out / "cruise_trim.json")
+    timings["cruise_trim"] = time.perf_counter() - t1
+    say(
+        f"cruise trim at {CRUISE_SPEED:g} m/s: P_cruise = {cruise.power_w * 1e3:.2f} mW "
+        f"({timings['cruise_trim']:.1f} s)"
+    )
+    t2 = time.perf_counter()
+    pid, hover_point, wmap = hover_control(hover, steps_per_wingbeat=settings.steps_per_wingbeat)
+    gains = hover_point.gains if law == "lqi" else pid
+    timings["gains"] = time.perf_counter() - t2
+    say(pid.report())
+    say(hover_point.gains.report())
+    if df_values is None:
+        df_values = np.arange(DF_MIN, DF_MAX + 0.5 * DF_STEP, DF_STEP)
+    if theta_values is None:
+        theta_values = default_theta_range(hover.body_pitch_rad)
+    t3 = time.perf_counter()
+    control = hover_point if law == "lqi" else pid
+    sweep = run_grid(
+        hover,
+        df_values,
+        theta_values,
+        out,
+        control=control,
+        law=law,
+        settings=settings,
+        model=model,
+        workers=workers,
+        scheduler=scheduler,
+        progress=progress,
+        retry_failed=retry_failed,
+    )
+    timings["grid"] = time.perf_counter() - t3
+    points = evaluate_constraints(
+        sweep.rows, hover.body_pitch_rad, cruise.power_w, vehicle.weight, settings.phi0_limit, settings.pitch_tol
+    )
+    designed, rule = choose_design(points)
+    trends = {"feasible": trend_check(points), "steady": trend_check(points, feasible_only=False)}
+    t4 = time.perf_counter()
+    dclimb = None
+    if designed is not None:
+        from fwmav.climb import gain_schedule
+
+        dgains = (
+            gain_schedule(
+                hover,
+                designed.df_hz,
+                designed.theta_cmd_rad,
+                sigmas=settings.schedule_points,
+                steps_per_wingbeat=settings.steps_per_wingbeat,
+                hover_point=hover_point,
+            )
+            if law == "lqi"
+            else pid
+        )
+        dclimb = climb(hover, designed.df_hz, designed.theta_cmd_rad, model=model, gains=dgains, settings=settings)
+        dclimb.save(out / "designed")
+        if plots:
+            dclimb.plot(out / "designed_trajectory.png")
+    timings["designed_climb"] = time.perf_counter() - t4
+    if plots:
+        plot_epa_map(points, out / "epa_map.png", designed)
+        hover.plot(out / "hover_trim.png")
+    timings["total"] = time.perf_counter() - t0
+    res = DesignResult(
+        hover, cruise, gains, wmap, points, designed, rule, dclimb, trends, sweep, out, timings, model, pid
+    )
+    (out / "summary.json").write_text(json.dumps(res.summary(), indent=2, default=_json_default))
+    (out / "summary.txt").write_text(res.report() + "\n")
+    return res
+
+
+def _json_default(o: Any) -> Any:
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, np.generic):
+        return o.item()
+    if isinstance(o, float) and not math.isfinite(o):
+        return None
+    return str(o)
+
+
+__all__ = [
+    "MARGIN",
+    "CRUISE_SPEED",
+    "GridPointFn",
+    "GridPoint",
+    "DesignResult",
+    "default_theta_range",
+    "check_grid",
+    "sweep_config",
+    "run_grid",
+    "evaluate_constraints",
+    "choose_design",
+    "trend_check",
+    "grid_table",
+    "plot_epa_map",
+    "run_design",
+]

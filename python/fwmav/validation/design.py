@@ -1,0 +1,253 @@
+"""Validation of the pitch control, the climb and the EPA design (issue 6).
+
+Cases: ``control_*`` (the controller holds a commanded pitch in the nonlinear simulation; the identified wingbeat
+map against the linear model of :mod:`fwmav.stability`), ``climb_*`` (the physical floors EPA ≥ m g and
+momentum theory, the simulated steady climb against the independently trimmed climb, the θ_cmd = 0 failure),
+``epa_*`` (the paper's trends on a small grid).
+
+The quick versions fly 16 steps per wingbeat (the design default), the full ones 24; the climbs are shared between
+cases (computed once per process and mode).
+"""
+
+from __future__ import annotations
+
+import math
+from functools import lru_cache
+from typing import Any
+
+from fwmav.validation import CaseResult, case
+
+#: the climb most cases look at: the paper's designed point (Δf = 4 Hz) at the grid's θ_cmd = 0.2 rad
+DF, THETA = 4.0, 0.2
+
+
+def _steps(quick: bool) -> int:
+    return 16 if quick else 24
+
+
+@lru_cache(maxsize=4)
+def _hover(quick: bool) -> Any:
+    from fwmav.trim import TrimSettings, trim
+
+    return trim(speed=0.0, settings=TrimSettings(steps_per_wingbeat=_steps(quick)))
+
+
+@lru_cache(maxsize=4)
+def _hover_point(quick: bool) -> Any:
+    from fwmav.design import hover_control
+
+    return hover_control(_hover(quick), steps_per_wingbeat=_steps(quick))
+
+
+@lru_cache(maxsize=16)
+def _climb(quick: bool, df: float, theta: float) -> Any:
+    from fwmav.climb import ClimbSettings, climb, gain_schedule
+
+    s = ClimbSettings(steps_per_wingbeat=_steps(quick))
+    hv = _hover(quick)
+    g = gain_schedule(
+        hv,
+        df,
+        theta,
+        sigmas=s.schedule_points,
+        steps_per_wingbeat=s.steps_per_wingbeat,
+        hover_point=_hover_point(quick)[1],
+    )
+    return climb(hv, df, theta, gains=g, settings=s, keep_history=False)
+
+
+def _need(r: Any) -> None:
+    if r.failure is not None:
+        raise AssertionError(f"the climb df {r.df_hz:g} Hz, theta {r.theta_cmd_rad:g} rad failed: {r.reason}")
+
+
+@case("control_pitch_hold", "the LQI schedule holds the commanded pitch in the nonlinear climb (settling, overshoot)")
+def control_pitch_hold(quick: bool) -> list[CaseResult]:
+    r = _climb(quick, DF, THETA)
+    _need(r)
+    g = r.gains.final
+    note = (
+        f"df {DF:g} Hz, theta_cmd {THETA:g} rad from hover {math.degrees(r.hover_pitch_rad):.2f} deg; final gains "
+        f"K = {[round(float(k), 4) for k in g.K]}; settling {r.settling_time_s:.3f} s, overshoot "
+        f"{r.overshoot:.1%}"
+    )
+    return [
+        CaseResult(
+            "control_pitch_hold",
+            "steady pitch error |theta - theta_cmd| (rad)",
+            0.0,
+            abs(r.pitch_rad - THETA),
+            math.radians(1.0),
+            "absolute",
+            "within the 1 deg steady tolerance; " + note,
+        ),
+        CaseResult(
+            "control_pitch_hold",
+            "settling time of the averaged pitch (s)",
+            4.0,
+            r.settling_time_s,
+            0.0,
+            "upper_bound",
+            "settles within 4 s (about 100 wingbeats) after the ramp starts",
+        ),
+        CaseResult(
+            "control_pitch_hold",
+            "pitch overshoot (fraction of the change)",
+            0.5,
+            r.overshoot,
+            0.0,
+            "upper_bound",
+            "overshoot of the 28 deg pitch change below 50 %",
+        ),
+        CaseResult(
+            "control_pitch_hold",
+            "closed-loop spectral radius at the climb (per wingbeat)",
+            1.0,
+            g.spectral_radius,
+            0.0,
+            "upper_bound",
+            "the design point of the steady climb is stable",
+        ),
+    ]
+
+
+@case("control_wingbeat_map_vs_stability", "identified wingbeat map vs the sampled fwmav.stability model at hover")
+def control_map_vs_stability(quick: bool) -> list[CaseResult]:
+    import numpy as np
+
+    from fwmav.control import map_from_stability
+
+    hv = _hover(quick)
+    mi = _hover_point(quick)[2]
+    ms = map_from_stability(hv)
+    if ms is None:
+        raise AssertionError("fwmav.stability gave no longitudinal model with a phi0 column")
+    ui = max(mi.multipliers(), key=abs)
+    us = max(ms.multipliers(), key=abs)
+    return [
+        CaseResult(
+            "control_wingbeat_map_vs_stability",
+            "|multiplier| of the unstable hover mode (per wingbeat)",
+            abs(us),
+            abs(ui),
+            0.05,
+            "relative",
+            "free-flight identification against tethered derivatives sampled per wingbeat: the two differ "
+            "by the body recoil and the averaging, a few percent",
+        ),
+        CaseResult(
+            "control_wingbeat_map_vs_stability",
+            "phase of the unstable hover mode (rad per wingbeat)",
+            abs(float(np.angle(us))),
+            abs(float(np.angle(ui))),
+            0.15,
+            "relative",
+            "oscillation period of the hover mode, both models",
+        ),
+    ]
+
+
+@case("climb_epa_floor", "EPA >= m g and the actuator-disk bound of momentum theory below the EPA")
+def climb_epa_floor(quick: bool) -> list[CaseResult]:
+    r = _climb(quick, DF, THETA)
+    _need(r)
+    mg = r.weight_n
+    return [
+        CaseResult(
+            "climb_epa_floor",
+            "EPA (J/m) against m g",
+            mg,
+            r.epa_j_per_m,
+            0.0,
+            "lower_bound",
+            f"no climb is cheaper than the potential energy it gains; EPA/mg = {r.epa_over_mg:.3f}",
+        ),
+        CaseResult(
+            "climb_epa_floor",
+            "momentum-theory EPA (J/m) against the EPA",
+            r.epa_j_per_m,
+            r.momentum_epa_j_per_m,
+            0.0,
+            "upper_bound",
+            f"an ideal actuator disk at the same climb rate needs less; figure of merit {r.figure_of_merit:.3f}",
+        ),
+        CaseResult(
+            "climb_epa_floor",
+            "momentum-theory EPA (J/m) against m g",
+            mg,
+            r.momentum_epa_j_per_m,
+            0.0,
+            "lower_bound",
+            "the ideal disk still pays the potential energy",
+        ),
+    ]
+
+
+@case("climb_trim_consistency", "the simulated steady climb agrees with the independently trimmed climb")
+def climb_trim_consistency(quick: bool) -> list[CaseResult]:
+    from fwmav.climb import climb_trim
+
+    r = _climb(quick, DF, THETA)
+    _need(r)
+    ct = climb_trim(_hover(quick), DF, THETA, steps_per_wingbeat=_steps(quick))
+    if not ct.converged:
+        raise AssertionError(f"the climb trim did not converge (residual {ct.residual:.2e})")
+    why = (
+        "the free-flight climb trim solves for a periodic wingbeat directly, the simulation reaches the steady climb "
+        "through the controller (converged there to 1 %); the trim's one-wingbeat runs carry the start-up step of "
+        "simulate (no load history, gravity-only body acceleration), which biases its climb rate by about 4 % "
+        "(3-wingbeat residuals agree with the simulation to 0.5 %), hence 6 %"
+    )
+    return [
+        CaseResult("climb_trim_consistency", "climb rate (m/s)", ct.w_m_s, r.climb_rate_m_s, 0.06, "relative", why),
+        CaseResult(
+            "climb_trim_consistency", "forward speed (m/s)", ct.u_m_s, r.forward_speed_m_s, 0.03, "relative", why
+        ),
+        CaseResult("climb_trim_consistency", "EPA (J/m)", ct.epa_j_per_m, r.epa_j_per_m, 0.07, "relative", why),
+    ]
+
+
+@case("climb_theta0_failure", "theta_cmd = 0 is detected as a failure from the simulation (paper §4)")
+def climb_theta0_failure(quick: bool) -> list[CaseResult]:
+    r = _climb(quick, DF, 0.0)
+    failed = r.failure in ("diverged", "no_control_authority")
+    return [
+        CaseResult(
+            "climb_theta0_failure",
+            "theta_cmd = 0 fails (1) or not (0)",
+            1.0,
+            float(failed),
+            0.0,
+            "absolute",
+            f"the paper excludes theta_cmd = 0 for lack of control authority; here: {r.failure}: {r.reason}",
+        )
+    ]
+
+
+@case("epa_trends", "lower pitch command and higher frequency give lower EPA (paper §4)")
+def epa_trends(quick: bool) -> list[CaseResult]:
+    base = _climb(quick, DF, THETA)
+    low_f = _climb(quick, 2.0, THETA)
+    high_th = _climb(quick, DF, 0.4)
+    for r in (base, low_f, high_th):
+        _need(r)
+    return [
+        CaseResult(
+            "epa_trends",
+            "EPA(df 4 Hz) against EPA(df 2 Hz) at theta 0.2 rad (J/m)",
+            low_f.epa_j_per_m,
+            base.epa_j_per_m,
+            0.0,
+            "upper_bound",
+            "a higher frequency climbs more cheaply",
+        ),
+        CaseResult(
+            "epa_trends",
+            "EPA(theta 0.2 rad) against EPA(theta 0.4 rad) at df 4 Hz (J/m)",
+            high_th.epa_j_per_m,
+            base.epa_j_per_m,
+            0.0,
+            "upper_bound",
+            "a lower pitch (more forward speed, more inflow) climbs more cheaply",
+        ),
+    ]

@@ -1,0 +1,157 @@
+"""Climbing flight (fwmav.climb): the physical floors, the EPA bookkeeping, failure detection, the trimmed climb,
+the plane-of-symmetry wrapper and bad inputs."""
+
+from __future__ import annotations
+
+import math
+from functools import lru_cache
+
+import numpy as np
+import pytest
+
+from fwmav.climb import SymmetricLoads, climb, climb_trim, disk_area, epa_over_wingbeat, momentum_climb_power
+from fwmav.errors import ConfigError
+
+
+@lru_cache(maxsize=1)
+def hover12():
+    from fwmav.trim import TrimSettings, trim
+
+    return trim(speed=0.0, settings=TrimSettings(steps_per_wingbeat=12))
+
+
+def shared_climb(df: float, theta: float):
+    """The climbs of the validation cases (16 steps per wingbeat), computed once per test session."""
+    from fwmav.validation.design import _climb
+
+    return _climb(True, df, theta)
+
+
+def test_momentum_theory() -> None:
+    T, rho, A = 0.0157, 1.225, 4.7e-3
+    vh = math.sqrt(T / (2 * rho * A))
+    P0, vi0 = momentum_climb_power(T, 0.0, A, rho)
+    assert vi0 == pytest.approx(vh) and P0 == pytest.approx(T * vh)  # hover: ideal induced power
+    assert vh == pytest.approx(1.17, abs=0.01)  # hawkmoth-data.md: v_h ~ 1.17 m/s, P ~ 18 mW
+    for V in (0.2, 1.0, 3.0):
+        P, vi = momentum_climb_power(T, V, A, rho)
+        assert vi * (V + vi) == pytest.approx(vh**2)  # momentum balance T = 2 rho A (V + v_i) v_i
+        assert P / V > T  # energy per altitude above m g, approaching it as V grows
+    assert momentum_climb_power(T, 3.0, A, rho)[0] / 3.0 < momentum_climb_power(T, 1.0, A, rho)[0] / 1.0
+
+
+def test_disk_area_of_the_hawkmoth() -> None:
+    from fwmav.vehicle import hawkmoth
+
+    assert disk_area(hawkmoth()) == pytest.approx(4.7e-3, rel=0.03)  # Phi R^2 of hawkmoth-data.md
+
+
+def test_epa_over_wingbeat_is_energy_over_altitude() -> None:
+    from fwmav.kinematics import KinematicInputs
+    from fwmav.simulate import simulate
+
+    h = hover12()
+    hist = simulate(
+        h.vehicle,
+        "quasi-steady",
+        h.initial_state,
+        wingbeats=2,
+        steps_per_wingbeat=12,
+        inputs=KinematicInputs(delta_frequency=3.0),
+    )
+    epa, E, dh = epa_over_wingbeat(hist, 1)
+    T = hist["wb_t_end"][1] - hist["wb_t_start"][1]
+    assert dh > 0
+    assert E == pytest.approx(hist["wb_power_positive"][1] * T, rel=1e-12)
+    assert dh == pytest.approx(hist["wb_v_G"][1, 2] * T, rel=1e-12)
+    assert epa == pytest.approx(E / dh)
+
+
+def test_symmetric_loads_remove_the_lateral_part() -> None:
+    from fwmav.aero.base import AeroLoads, AeroModel
+
+    class Lopsided(AeroModel):
+        name = "lopsided"
+
+        def reset(self, vehicle, *, t0=0.0, wind_G=None):
+            pass
+
+        def step(self, t, dt, body, wings):
+            rng = np.random.default_rng(1)
+            return AeroLoads.from_arrays(rng.normal(size=(3, 3)), rng.normal(size=(3, 3)))
+
+    out = SymmetricLoads(Lopsided()).step(0.0, 1e-3, None, {})
+    F, M = out.as_arrays()
+    mirror = np.array([1.0, -1.0, 1.0])
+    assert np.allclose(F[1], mirror * F[0]) and np.allclose(M[1], -mirror * M[0])
+    assert np.allclose(F.sum(axis=0)[1], 0.0) and F[2, 1] == 0 and M[2, 0] == 0 and M[2, 2] == 0
+
+
+def test_steady_climb_floors_and_figures() -> None:
+    r = shared_climb(4.0, 0.2)
+    assert r.failure is None, r.reason
+    print("\n" + r.report())
+    assert r.steady and r.climb_rate_m_s > 0.5 and r.forward_speed_m_s > 0.5
+    assert r.epa_j_per_m >= r.weight_n  # physical floor
+    assert r.weight_n < r.momentum_epa_j_per_m < r.epa_j_per_m  # the ideal disk lies between
+    assert 0 < r.figure_of_merit < 1
+    assert r.epa_j_per_m == pytest.approx(r.power_w / r.climb_rate_m_s)
+    assert abs(r.pitch_rad - 0.2) < math.radians(1.0)
+    s = r.summary()
+    for key in (
+        "epa_j_per_m",
+        "climb_rate_m_s",
+        "forward_speed_m_s",
+        "power_w",
+        "settling_time_s",
+        "overshoot",
+        "figure_of_merit",
+        "epa_over_mg",
+        "failure",
+        "reason",
+        "law",
+    ):
+        assert key in s
+
+
+def test_zero_pitch_command_fails_for_lack_of_authority() -> None:
+    """The paper excludes theta_cmd = 0: detected from the simulation (saturated or diverged), with a reason."""
+    r = shared_climb(4.0, 0.0)
+    assert r.failure in ("diverged", "no_control_authority")
+    assert r.epa_j_per_m is None and r.reason
+
+
+def test_paper_pid_with_hover_gains_loses_the_climb() -> None:
+    """Eq. 10 with the hover gains cannot hold a climb of this vehicle (see fwmav.control): reported, not hidden."""
+    r = climb(hover12(), 2.0, 0.4, law="pid", wingbeats=60, steps_per_wingbeat=12, keep_history=False)
+    assert r.failure in ("diverged", "no_control_authority", "not_steady")
+    assert r.summary()["law"] == "pid"
+
+
+def test_climb_trim_is_a_periodic_climb() -> None:
+    ct = climb_trim(hover12(), 3.0, 0.3, steps_per_wingbeat=12)
+    assert ct.converged and ct.residual < 1e-3
+    assert ct.w_m_s > 0 and ct.u_m_s > 0
+    assert ct.epa_j_per_m > hover12().vehicle.weight
+
+
+@pytest.mark.parametrize(
+    ("kw", "match"),
+    [
+        ({"df_hz": -1.0, "theta_cmd_rad": 0.2}, "df_hz"),
+        ({"df_hz": float("nan"), "theta_cmd_rad": 0.2}, "df_hz"),
+        ({"df_hz": 1.0, "theta_cmd_rad": 2.0}, "theta_cmd_rad"),
+        ({"df_hz": 1.0, "theta_cmd_rad": 0.2, "law": "bang-bang"}, "law"),
+    ],
+)
+def test_bad_climb_inputs(kw: dict, match: str) -> None:
+    with pytest.raises(ConfigError, match=match):
+        climb(hover12(), **kw)
+
+
+def test_climb_needs_a_converged_trim() -> None:
+    from dataclasses import replace
+
+    bad = replace(hover12(), converged=False, failure="no convergence")
+    with pytest.raises(ConfigError, match="converged hover trim"):
+        climb(bad, 1.0, 0.2)

@@ -1,0 +1,165 @@
+"""The design layer (fwmav.design): constraints of paper Eqs. 13-15, the designed-point rule, trends, figures,
+and `fwmav design` end to end on a tiny grid."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from fwmav.design import (
+    MARGIN,
+    check_grid,
+    choose_design,
+    default_theta_range,
+    evaluate_constraints,
+    grid_table,
+    plot_epa_map,
+    trend_check,
+)
+from fwmav.errors import ConfigError
+
+W = 0.0157  # m g, N
+PC = 0.040  # P_cruise, W -> limit 80 mW
+LIM = math.radians(30.0)
+TOL = math.radians(1.0)
+
+
+def row(df, th, epa=None, P=None, w=None, failure=None, status="done", phi0=0.2, pitch=None, error=None):
+    return {
+        "df_hz": df,
+        "theta_cmd_rad": th,
+        "status": status,
+        "epa_j_per_m": epa,
+        "power_w": P,
+        "climb_rate_m_s": w,
+        "forward_speed_m_s": 1.0 if w else None,
+        "failure": failure,
+        "reason": "why" if failure else "ok",
+        "phi0_rad": phi0,
+        "pitch_rad": th if pitch is None else pitch,
+        "error": error,
+    }
+
+
+def evaluate(rows):
+    return evaluate_constraints(rows, hover_pitch=0.66, cruise_power=PC, weight=W, phi0_limit=LIM, pitch_tol=TOL)
+
+
+def test_constraints_name_every_violation() -> None:
+    pts = evaluate(
+        [
+            row(4, 0.2, 0.08, 0.070, 1.0),  # feasible with margin (P 70 < 0.9 * 80)
+            row(4, 0.4, 0.09, 0.079, 0.9),  # feasible, power margin only 1 %
+            row(2, 0.2, 0.10, 0.085, 0.8),  # Eq. 15
+            row(8, 0.2, 0.07, 0.060, 1.1),  # Eq. 13
+            row(3, 0.8, 0.20, 0.060, 0.3),  # Eq. 14
+            row(4, 0.0, failure="diverged"),  # a failure mode
+            row(5, 0.2, status="failed", error="Traceback\nValueError: boom"),
+        ]
+    )
+    feasible = [p.feasible for p in pts]
+    assert feasible == [True, True, False, False, False, False, False]
+    assert "Eq. 15" in pts[2].reason and "Eq. 13" in pts[3].reason and "Eq. 14" in pts[4].reason
+    assert pts[5].reason.startswith("diverged") and "boom" in pts[6].reason
+    assert pts[0].has_margin and not pts[1].has_margin
+    assert pts[0].margins["power"] == pytest.approx(1 - 0.070 / 0.080)
+
+
+def test_designed_point_rule() -> None:
+    pts = evaluate([row(4, 0.2, 0.08, 0.070, 1.0), row(6, 0.2, 0.07, 0.079, 1.1), row(4, 0.4, 0.09, 0.060, 0.9)])
+    best, why = choose_design(pts)
+    # (6, 0.2) has the lowest EPA but no power margin: the rule takes the lowest EPA with margins
+    assert (best.df_hz, best.theta_cmd_rad) == (4, 0.2) and f"{MARGIN:.0%}" in why
+    best2, why2 = choose_design(evaluate([row(6, 0.2, 0.07, 0.079, 1.1)]))
+    assert best2.df_hz == 6 and "no feasible point keeps" in why2
+    none, why3 = choose_design(evaluate([row(2, 0.2, 0.10, 0.085, 0.8)]))
+    assert none is None and "no feasible" in why3
+
+
+def test_physical_floor_is_enforced() -> None:
+    with pytest.raises(ConfigError, match="physical floor"):
+        evaluate([row(4, 0.2, 0.5 * W, 0.07, 1.0)])
+
+
+def test_trend_check_counts_pairs() -> None:
+    pts = evaluate(
+        [row(2, 0.2, 0.09, 0.07, 1), row(4, 0.2, 0.08, 0.07, 1), row(4, 0.4, 0.10, 0.07, 1), row(2, 0.4, 0.07, 0.07, 1)]
+    )
+    t = trend_check(pts)
+    assert t["lower_theta_lower_epa"] == [1, 2] and t["higher_df_lower_epa"] == [1, 2]
+    assert len(t["exceptions"]) == 2
+
+
+def test_default_theta_range_and_grid_checks() -> None:
+    assert np.allclose(default_theta_range(0.667), [0.0, 0.2, 0.4, 0.6])
+    with pytest.raises(ConfigError, match="frequency increase >= 0"):
+        check_grid([-1.0, 1.0], [0.2], 24.0)
+    with pytest.raises(ConfigError, match="f_hover"):
+        check_grid([-30.0], [0.2], 24.0)
+    with pytest.raises(ConfigError, match="theta-cmd"):
+        check_grid([1.0], [2.0], 24.0)
+
+
+def test_table_and_map(tmp_path: Path) -> None:
+    pts = evaluate([row(4, 0.2, 0.08, 0.070, 1.0), row(2, 0.2, 0.10, 0.085, 0.8), row(4, 0.0, failure="diverged")])
+    text = grid_table(pts)
+    assert "Eq. 15" in text and "diverged" in text
+    p = plot_epa_map(pts, tmp_path / "map.png", pts[0])
+    assert p.stat().st_size > 10_000
+
+
+def test_paper_trends_on_a_small_grid() -> None:
+    """Lower pitch command and higher frequency give lower EPA (the climbs of the validation cases)."""
+    from fwmav.validation.design import epa_trends
+
+    for r in epa_trends(True):
+        assert r.passed, (r.quantity, r.reference, r.computed)
+
+
+def test_fwmav_design_end_to_end(tmp_path: Path) -> None:
+    out = tmp_path / "design"
+    p = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "fwmav.cli",
+            "design",
+            "--out",
+            str(out),
+            "--df",
+            "3",
+            "--theta-cmd",
+            "0.2,0.4rad",
+            "--steps-per-wingbeat",
+            "10",
+            "--wingbeats",
+            "40",
+            "--workers",
+            "1",
+            "--no-progress",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert p.returncode == 0, p.stderr
+    s = json.loads((out / "summary.json").read_text())
+    for key in ("hover", "cruise", "points", "designed", "mass_kg", "gains", "pid_gains_eq10", "trends"):
+        assert key in s
+    assert s["mass_kg"] == pytest.approx(1.6e-3)
+    assert s["hover"]["converged"] and s["cruise"]["speed_m_s"] == 3.0
+    assert len(s["points"]) == 2
+    for pt in s["points"]:
+        for key in ("df_hz", "theta_cmd_rad", "epa_j_per_m", "climb_rate_m_s", "power_w", "feasible", "reason"):
+            assert key in pt
+        if pt["epa_j_per_m"] is not None:
+            assert pt["epa_j_per_m"] >= s["weight_n"]
+    for f in ("epa_map.png", "summary.txt", "hover_trim.json", "cruise_trim.json", "results.sqlite"):
+        assert (out / f).exists(), f
+    assert "designed point" in p.stdout

@@ -1,0 +1,619 @@
+"""Roll control through the left-right differences of stroke amplitude and mean rotation (paper §5, Figs. 7-8).
+
+The roll channel (:class:`RollController`) is called with the pitch channel of :mod:`fwmav.control` at the end of
+every wingbeat (:class:`fwmav.control.ComposedController`; it owns ``dphi_amp`` and ``dalpha0``, the pitch channel
+``phi0``, the frequency ramp ``delta_frequency``) and holds a commanded roll angle φ_cmd (rad; φ is the roll of
+``R_G_b = Rz(ψ) Ry(-θ) Rx(φ)``, :mod:`fwmav.frames`: positive φ lowers the right wing, since y_b points left).
+
+Inputs (:mod:`fwmav.kinematics`): ``dphi_amp`` = right minus left peak-to-peak stroke amplitude (rad), ``dalpha0`` =
+right minus left mean wing rotation (rad). Their effect on the wingbeat-averaged rolling moment L (about x_b) at the
+hover trim is the paper's Fig. 7: :func:`roll_effectiveness` computes L over a range of each input by tethered runs
+(central-difference slopes ``∂L/∂Δφ_amp``, ``∂L/∂Δα0``) and :meth:`RollEffectiveness.plot` draws it.
+
+**Law** (:func:`design_roll_gains`): discrete LQR with integral action on the roll error, designed on the lateral
+wingbeat map sampled from the continuous lateral model of :func:`fwmav.stability.linearise` at the hover trim
+(states ``[v, p, r, φ]`` in body axes, controls ``[Δφ_amp, Δα0]``; the lateral block's A and B). Sampling
+(:meth:`LateralWingbeatMap.from_continuous`) follows :meth:`fwmav.control.WingbeatMap.from_continuous`: zero-order
+hold of the held inputs, the one-wingbeat quintic blend of a change approximated by its mean share 0.5, and the
+wingbeat averages (what the controller sees) from the Van Loan integrals. Like the pitch LQI it recovers the state
+at the start of the wingbeat from the averages, predicts it one wingbeat ahead with the inputs already committed
+(compensating the actuation delay of one wingbeat) and outputs::
+
+    u_k = [Δφ_amp, Δα0]_k = -K [ξ̂_{k+1} (v, p, r, φ - φ_cmd), u_{k-1}, z_k],    z_k = z_{k-1} - T (φ̄_k - φ_cmd)
+
+Bryson weights :data:`ROLL_WEIGHTS`. The integral makes the steady roll equal the command whatever the model
+error (the turn brings steady p, r and v that the hover model regulates to zero; the integrator absorbs them).
+The command is shaped: φ_cmd ramps from 0 along a quintic smoothstep over ``ramp_wingbeats``.
+
+Limits (documented fields): saturation ``|Δφ_amp| ≤ dphi_amp_limit`` (default :data:`DPHI_AMP_LIMIT` = 20°,
+ASSUMED: 17 % of the hawkmoth's 116° stroke, each wing keeps ≥ 106°) and ``|Δα0| ≤ dalpha0_limit`` (default
+:data:`DALPHA0_LIMIT` = 15°, ASSUMED: a quarter of the ±60° rotation about the mean); anti-windup by
+conditional integration (Åström & Hägglund 1995, §3.5): the integrator is frozen in a wingbeat in which a
+saturated output would be driven further into saturation by the integral increment.
+
+Mirror symmetry: the law is linear and odd in (v, p, r, φ, φ_cmd, u), and mirroring the vehicle through its x-z
+plane flips all of them, so a mirrored command gives the mirrored inputs (tested in ``tests/test_spiral*.py``).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from fwmav.errors import SolverError, invalid
+from fwmav.kinematics import KinematicInputs
+
+#: default saturations (rad), see the module docstring
+DPHI_AMP_LIMIT = math.radians(20.0)
+DALPHA0_LIMIT = math.radians(15.0)
+#: default command ramp (wingbeats)
+ROLL_RAMP_WINGBEATS = 20
+#: share of a new input active in its blending wingbeat (mean of the quintic smoothstep)
+BLEND_MEAN = 0.5
+LATERAL_STATES = ("v", "p", "r", "phi")
+ROLL_CONTROLS = ("dphi_amp", "dalpha0")
+#: Bryson weights of the roll LQI: the excursion of each quantity that costs as much as the others (SI)
+ROLL_WEIGHTS = {
+    "v": 0.5,
+    "p": math.radians(60.0),
+    "r": math.radians(60.0),
+    "phi": math.radians(2.0),
+    "z": math.radians(2.0) * 0.1,
+    "dphi_amp": math.radians(8.0),
+    "dalpha0": math.radians(8.0),
+}
+
+
+def body_lateral_state(avg: Any) -> np.ndarray:
+    """``[v_b, p, r, φ]`` from a :class:`fwmav.simulate.WingbeatAverage`: body-axis side velocity (m/s, the
+    averaged v_G turned into body axes by the averaged attitude), body rates p, r (rad/s), roll φ (rad)."""
+    from fwmav.frames import R_G_b_from_euler
+
+    e = np.asarray(avg.euler, dtype=float)
+    R = R_G_b_from_euler(float(e[0]), float(e[1]), float(e[2]))
+    v_b = R.T @ np.asarray(avg.v_G, dtype=float)
+    w = np.asarray(avg.omega_b, dtype=float)
+    return np.array([float(v_b[1]), float(w[0]), float(w[2]), float(e[0])])
+
+
+# --- the lateral wingbeat map -------------------------------------------------------------------------------------
+
+
+@dataclass
+class LateralWingbeatMap:
+    """Linear wingbeat-to-wingbeat model of the lateral states ``ξ = [v, p, r, φ]`` (deviations from the trim)
+    with two inputs ``u = [Δφ_amp, Δα0]``::
+
+        ξ_{k+1} = Φ ξ_k + Γ_f u_old + Γ_b Δu         (state at the end of the wingbeat)
+        x̄_k     = C ξ_k + D_f u_old + D_b Δu         (its averages)
+
+    ``T`` wingbeat period (s); ``source`` where it came from; ``A``, ``B`` the continuous model it samples."""
+
+    Phi: np.ndarray
+    C: np.ndarray
+    Gf: np.ndarray
+    Df: np.ndarray
+    Gb: np.ndarray
+    Db: np.ndarray
+    T: float
+    source: str
+    A: np.ndarray | None = None
+    B: np.ndarray | None = None
+
+    @classmethod
+    def from_continuous(cls, A: np.ndarray, B: np.ndarray, T: float, source: str) -> LateralWingbeatMap:
+        from scipy.linalg import expm
+
+        A = np.asarray(A, dtype=float)
+        B = np.asarray(B, dtype=float).reshape(4, -1)
+        n = 4
+        Z = np.zeros((n, n))
+        E = expm(np.block([[A, np.eye(n), Z], [Z, Z, np.eye(n)], [Z, Z, Z]]) * T)
+        Ad, G1, G2 = E[:n, :n], E[:n, n : 2 * n], E[:n, 2 * n :]
+        Gf = G1 @ B
+        Df = G2 @ B / T
+        return cls(Ad, G1 / T, Gf, Df, BLEND_MEAN * Gf, BLEND_MEAN * Df, float(T), source, A, B)
+
+    def multipliers(self) -> np.ndarray:
+        return np.linalg.eigvals(self.Phi)
+
+    def as_dict(self) -> dict[str, Any]:
+        mu = self.multipliers()
+        return {
+            "states": list(LATERAL_STATES),
+            "controls": list(ROLL_CONTROLS),
+            "Phi": self.Phi.tolist(),
+            "C": self.C.tolist(),
+            "Gamma_held": self.Gf.tolist(),
+            "D_held": self.Df.tolist(),
+            "Gamma_blend": self.Gb.tolist(),
+            "D_blend": self.Db.tolist(),
+            "period_s": self.T,
+            "source": self.source,
+            "A": None if self.A is None else self.A.tolist(),
+            "B": None if self.B is None else self.B.tolist(),
+            "open_loop_multipliers": [[float(z.real), float(z.imag)] for z in mu],
+            "open_loop_spectral_radius": float(np.max(np.abs(mu))),
+        }
+
+
+def _lqi_system(m: LateralWingbeatMap) -> tuple[np.ndarray, np.ndarray]:
+    """Design system: state ``s_k = [ξ_{k+1} (4), u_{k-1} (2), z_k]``, input ``u_k`` (2)."""
+    A = np.zeros((7, 7))
+    B = np.zeros((7, 2))
+    A[:4, :4] = m.Phi
+    A[:4, 4:6] = m.Gf - m.Gb
+    B[:4] = m.Gb
+    B[4:6] = np.eye(2)
+    A[6, :4] = -m.T * m.C[3]
+    A[6, 4:6] = -m.T * (m.Df[3] - m.Db[3])
+    A[6, 6] = 1.0
+    B[6] = -m.T * m.Db[3]
+    return A, B
+
+
+@dataclass
+class RollGains:
+    """The roll LQI: ``K`` (2×7, rows Δφ_amp and Δα0, columns :data:`K_ORDER`, rad per SI unit), the map it was
+    designed on, the weights, the closed-loop spectral radius per wingbeat on that map (< 1 stable), the control
+    derivatives of the averaged rolling moment (N m/rad, body axes) and where the model came from."""
+
+    K: np.ndarray
+    wmap: LateralWingbeatMap
+    weights: dict[str, float]
+    spectral_radius: float
+    control_derivatives: dict[str, float] = field(default_factory=dict)
+    method: str = (
+        "LQI on the lateral wingbeat map sampled from fwmav.stability.linearise at the hover trim "
+        "(discrete LQR, integral of the roll error, one-wingbeat predictor)"
+    )
+
+    K_ORDER = ("v", "p", "r", "phi_err", "dphi_amp_prev", "dalpha0_prev", "z")
+
+    @property
+    def settling_time_s(self) -> float:
+        r = self.spectral_radius
+        return 4.0 * self.wmap.T / -math.log(r) if 0 < r < 1 else float("inf")
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "law": "roll-lqi",
+            "K": np.asarray(self.K).tolist(),
+            "K_rows": list(ROLL_CONTROLS),
+            "K_order": list(self.K_ORDER),
+            "weights": self.weights,
+            "spectral_radius": self.spectral_radius,
+            "settling_time_s": self.settling_time_s,
+            "control_derivatives": self.control_derivatives,
+            "method": self.method,
+            "wingbeat_map": self.wmap.as_dict(),
+        }
+
+    def report(self) -> str:
+        rows = []
+        for i, name in enumerate(ROLL_CONTROLS):
+            k = ", ".join(f"{n} {v:+.4f}" for n, v in zip(self.K_ORDER, self.K[i], strict=True))
+            rows.append(f"    {name:8s} K = [{k}]")
+        cd = ", ".join(f"{k} = {v:+.4e} N m/rad" for k, v in self.control_derivatives.items())
+        mu = float(np.max(np.abs(self.wmap.multipliers())))
+        return "\n".join(
+            [
+                f"roll LQI gains ({self.method}):",
+                *rows,
+                f"  open-loop lateral spectral radius {mu:.4f} per wingbeat, closed loop {self.spectral_radius:.4f}, "
+                f"settling ~ {self.settling_time_s:.3f} s",
+                f"  control derivatives of the rolling moment at hover (body axes): {cd}",
+            ]
+        )
+
+
+def design_roll_gains(
+    m: LateralWingbeatMap,
+    weights: dict[str, float] | None = None,
+    control_derivatives: dict[str, float] | None = None,
+) -> RollGains:
+    """Discrete LQR with integral action on the lateral map (``Q = diag(1/x_max²)``, ``R = diag(1/u_max²)``)."""
+    from scipy.linalg import solve_discrete_are
+
+    w = {**ROLL_WEIGHTS, **(weights or {})}
+    A, B = _lqi_system(m)
+    Q = np.diag([1 / w["v"] ** 2, 1 / w["p"] ** 2, 1 / w["r"] ** 2, 1 / w["phi"] ** 2, 0.0, 0.0, 1 / w["z"] ** 2])
+    R = np.diag([1 / w["dphi_amp"] ** 2, 1 / w["dalpha0"] ** 2])
+    try:
+        P = solve_discrete_are(A, B, Q, R)
+    except (np.linalg.LinAlgError, ValueError) as exc:
+        raise SolverError(f"roll LQI design failed on the lateral wingbeat map ({exc})") from None
+    K = np.linalg.solve(R + B.T @ P @ B, B.T @ P @ A)
+    rho = float(np.max(np.abs(np.linalg.eigvals(A - B @ K))))
+    return RollGains(K, m, w, rho, dict(control_derivatives or {}))
+
+
+def lateral_map_from_stability(stability: Any) -> LateralWingbeatMap:
+    """The lateral wingbeat map of a :class:`fwmav.stability.StabilityResult` (its ``lateral`` block, which must
+    carry both roll controls)."""
+    lat = stability.lateral
+    if tuple(lat.states) != LATERAL_STATES:
+        raise invalid("stability.lateral.states", lat.states, f"{LATERAL_STATES}")
+    ctrl = tuple(lat.controls)
+    missing = [c for c in ROLL_CONTROLS if c not in ctrl]
+    if missing:
+        raise invalid("stability.lateral.controls", ctrl, f"both roll controls {ROLL_CONTROLS} (missing {missing})")
+    B = np.asarray(lat.B, dtype=float)[:, [ctrl.index(c) for c in ROLL_CONTROLS]]
+    return LateralWingbeatMap.from_continuous(
+        np.asarray(lat.A, dtype=float),
+        B,
+        1.0 / float(stability.frequency_hz),
+        f"fwmav.stability.linearise lateral block at the {stability.speed_m_s:g} m/s trim ({stability.model}), "
+        "sampled per wingbeat",
+    )
+
+
+def roll_gains_for_trim(
+    trim_result: Any,
+    *,
+    stability: Any = None,
+    weights: dict[str, float] | None = None,
+    steps_per_wingbeat: int | None = None,
+) -> tuple[RollGains, Any]:
+    """Design the roll gains at ``trim_result`` (the hover trim): linearise (unless ``stability`` is given),
+    sample the lateral block, LQI. Returns the gains and the :class:`fwmav.stability.StabilityResult`."""
+    from fwmav.stability import linearise
+
+    if stability is None:
+        stability = linearise(trim_result, steps_per_wingbeat=steps_per_wingbeat)
+    m = lateral_map_from_stability(stability)
+    cd = {k: v for k, v in stability.control_derivatives().items() if k.startswith("L_")}
+    g = design_roll_gains(m, weights, cd)
+    if not g.spectral_radius < 1.0:
+        raise SolverError(f"the roll LQI does not stabilise the lateral map (spectral radius {g.spectral_radius:.4f})")
+    return g, stability
+
+
+def identify_lateral_map_at(
+    vehicle: Any,
+    state: Any,
+    model: Any = "quasi-steady",
+    *,
+    steps_per_wingbeat: int = 16,
+    inputs: KinematicInputs | None = None,
+    label: str = "",
+) -> LateralWingbeatMap:
+    """The :class:`LateralWingbeatMap` about the wingbeat that starts at ``state`` with ``inputs`` held, by forward
+    differences of free flights (as :func:`fwmav.control.identify_wingbeat_map_at` for the longitudinal states):
+    0.02 m/s of body side velocity, 0.2 rad/s of p and r, 0.3 deg of roll on one-wingbeat runs; 0.5 deg of each
+    roll input held over one wingbeat, and blended in over the second wingbeat of two-wingbeat runs. 10 runs,
+    13 wingbeats. Free flight, because the body and wing recoil of the free hawkmoth changes the roll response:
+    at the quasi-steady hover trim the first-wingbeat roll acceleration per unit Δφ_amp of the free flight is
+    about an eighth of the tethered-derivative model's (:func:`lateral_map_from_stability`)."""
+    from fwmav.frames import R_G_b_from_euler, euler_from_R_G_b
+    from fwmav.simulate import State, simulate
+
+    N = int(steps_per_wingbeat)
+    base = inputs or KinematicInputs()
+    e0 = euler_from_R_G_b(state.R_G_b)
+
+    def make(d: np.ndarray) -> Any:
+        R = R_G_b_from_euler(e0[0] + d[3], e0[1], e0[2])
+        v_b = R.T @ state.v_G + np.array([0.0, d[0], 0.0])
+        return State(state.r_G.copy(), R, R @ v_b, state.omega_b + np.array([d[1], 0.0, d[2]]))
+
+    def lat_end(h: Any) -> np.ndarray:
+        b = h.meta["wingbeat_boundaries"][-1]
+        R = h["R_G_b"][b]
+        return np.array([(R.T @ h["v_G"][b])[1], h["omega_b"][b, 0], h["omega_b"][b, 2], h["euler"][b, 0]])
+
+    def lat_avg(h: Any) -> np.ndarray:
+        from types import SimpleNamespace
+
+        a = SimpleNamespace(euler=h["wb_euler"][-1], v_G=h["wb_v_G"][-1], omega_b=h["wb_omega_b"][-1])
+        return body_lateral_state(a)
+
+    def run(d: np.ndarray, held: dict[str, float] | None = None, blend: dict[str, float] | None = None) -> Any:
+        ctrl = None
+        if blend is not None:
+
+            def ctrl(avg: Any, inp: KinematicInputs) -> KinematicInputs | None:
+                return inp.replace(**{k: getattr(base, k) + v for k, v in blend.items()}) if avg.index == 0 else None
+
+        inp = base.replace(**{k: getattr(base, k) + v for k, v in (held or {}).items()})
+        h = simulate(
+            vehicle,
+            model,
+            make(d),
+            wingbeats=1 if blend is None else 2,
+            steps_per_wingbeat=N,
+            inputs=inp,
+            controller=ctrl,
+        )
+        return lat_end(h), lat_avg(h)
+
+    steps = np.array([0.02, 0.2, 0.2, math.radians(0.3)])
+    du = math.radians(0.5)
+    z = np.zeros(4)
+    e_ref, y_ref = run(z)
+    Phi, C = np.zeros((4, 4)), np.zeros((4, 4))
+    for j in range(4):
+        d = np.zeros(4)
+        d[j] = steps[j]
+        e, y = run(d)
+        Phi[:, j], C[:, j] = (e - e_ref) / steps[j], (y - y_ref) / steps[j]
+    Gf, Df, Gb, Db = (np.zeros((4, 2)) for _ in range(4))
+    e2_ref, y2_ref = run(z, blend={})
+    for j, c in enumerate(ROLL_CONTROLS):
+        e, y = run(z, held={c: du})
+        Gf[:, j], Df[:, j] = (e - e_ref) / du, (y - y_ref) / du
+        e, y = run(z, blend={c: du})
+        Gb[:, j], Db[:, j] = (e - e2_ref) / du, (y - y2_ref) / du
+    if not (np.all(np.isfinite(Phi)) and np.all(np.isfinite(Gf))):
+        raise SolverError("identification of the lateral wingbeat map gave non-finite derivatives")
+    f = float(vehicle.kinematics.frequency + base.delta_frequency)
+    name = model if isinstance(model, str) else model.name
+    return LateralWingbeatMap(
+        Phi,
+        C,
+        Gf,
+        Df,
+        Gb,
+        Db,
+        1.0 / f,
+        f"identified from free flights at {label or 'the given state'} ({name}, {N} steps/wingbeat)",
+    )
+
+
+def _smoothstep(tau: float) -> float:
+    t = min(max(tau, 0.0), 1.0)
+    return t**3 * (10 - 15 * t + 6 * t * t)
+
+
+@dataclass
+class RollController:
+    """Roll channel (module docstring); owns ``dphi_amp`` and ``dalpha0``. ``roll_cmd`` (rad) is reached along a
+    quintic ramp of ``ramp_wingbeats`` from 0. ``log``: one dict per wingbeat (what it saw and did)."""
+
+    gains: RollGains
+    roll_cmd: float
+    ramp_wingbeats: int = ROLL_RAMP_WINGBEATS
+    start_wingbeat: int = 0
+    gains_final: RollGains | None = None
+    schedule_wingbeats: int = 0
+    dphi_amp_limit: float = DPHI_AMP_LIMIT
+    dalpha0_limit: float = DALPHA0_LIMIT
+    owns: tuple[str, ...] = ("dphi_amp", "dalpha0")
+    integral: float = 0.0
+    log: list[dict[str, float]] = field(default_factory=list)
+    _u1: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    _u2: np.ndarray = field(default_factory=lambda: np.zeros(2))
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.roll_cmd, (int, float)) and math.isfinite(self.roll_cmd)):
+            raise invalid("roll_cmd", self.roll_cmd, "a finite roll angle (rad)")
+        if abs(self.roll_cmd) >= math.radians(60.0):
+            raise invalid("roll_cmd", self.roll_cmd, "|roll| < 60 deg (1.047 rad)")
+        for name in ("dphi_amp_limit", "dalpha0_limit"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and 0 < v <= math.pi / 2):
+                raise invalid(name, v, "a limit in (0, pi/2] rad")
+        if int(self.ramp_wingbeats) != self.ramp_wingbeats or self.ramp_wingbeats < 0:
+            raise invalid("ramp_wingbeats", self.ramp_wingbeats, "an integer >= 0")
+
+    @property
+    def limits(self) -> np.ndarray:
+        return np.array([self.dphi_amp_limit, self.dalpha0_limit])
+
+    def command(self, k: int) -> float:
+        """The shaped roll command (rad) at the end of wingbeat k."""
+        n = int(self.ramp_wingbeats)
+        j = k - int(self.start_wingbeat)
+        if j < 0:
+            return 0.0
+        if n == 0 or j + 1 >= n:
+            return float(self.roll_cmd)
+        return float(self.roll_cmd) * _smoothstep((j + 1) / n)
+
+    def scheduled(self, k: int) -> tuple[np.ndarray, LateralWingbeatMap, float]:
+        """Gains, prediction map and schedule progress σ at the end of wingbeat k: with ``gains_final`` the gains
+        move from ``gains`` (σ = 0) to ``gains_final`` (σ = 1) along the quintic ramp of ``schedule_wingbeats``
+        (the climb's frequency and pitch ramp), the map being the nearer design point's."""
+        if self.gains_final is None:
+            return self.gains.K, self.gains.wmap, 0.0
+        n = int(self.schedule_wingbeats)
+        sg = 1.0 if n == 0 or k + 1 >= n else _smoothstep((k + 1) / n)
+        K = (1.0 - sg) * self.gains.K + sg * self.gains_final.K
+        return K, (self.gains.wmap if sg < 0.5 else self.gains_final.wmap), sg
+
+    def update(self, avg: Any, inputs: KinematicInputs) -> dict[str, float]:
+        K, m, sg = self.scheduled(int(avg.index))
+        cmd = self.command(int(avg.index))
+        x = body_lateral_state(avg)
+        x[3] -= cmd
+        T = float(avg.t_end - avg.t_start)
+        u1, u2 = self._u1, self._u2
+        xi = np.linalg.solve(m.C, x - m.Df @ u2 - m.Db @ (u1 - u2))
+        xi1 = m.Phi @ xi + m.Gf @ u2 + m.Gb @ (u1 - u2)
+        dz = -T * x[3]
+        raw = -(K[:, :4] @ xi1 + K[:, 4:6] @ u1 + K[:, 6] * (self.integral + dz))
+        lim = self.limits
+        sat = np.abs(raw) > lim
+        # conditional integration: freeze when the increment drives a saturated output further out
+        windup = bool(np.any(sat & (-K[:, 6] * dz * raw > 0)))
+        if windup:
+            raw = -(K[:, :4] @ xi1 + K[:, 4:6] @ u1 + K[:, 6] * self.integral)
+        else:
+            self.integral += dz
+        u = np.clip(raw, -lim, lim)
+        self._u2, self._u1 = u1.copy(), u.copy()
+        self.log.append(
+            {
+                "wingbeat": int(avg.index),
+                "t_end": float(avg.t_end),
+                "roll": float(x[3] + cmd),
+                "roll_cmd": cmd,
+                "sigma": sg,
+                "v": float(x[0]),
+                "p": float(x[1]),
+                "r": float(x[2]),
+                "integral": self.integral,
+                "dphi_amp_raw": float(raw[0]),
+                "dalpha0_raw": float(raw[1]),
+                "dphi_amp": float(u[0]),
+                "dalpha0": float(u[1]),
+                "saturated": float(np.any(np.abs(raw) > lim)),
+                "integrator_frozen": float(windup),
+            }
+        )
+        return {"dphi_amp": float(u[0]), "dalpha0": float(u[1])}
+
+    def __call__(self, avg: Any, inputs: KinematicInputs) -> KinematicInputs | None:
+        from fwmav.control import ComposedController
+
+        return ComposedController([self])(avg, inputs)
+
+
+# --- paper Fig. 7: the effect of each roll input on the rolling moment -------------------------------------------
+
+
+@dataclass
+class RollEffectiveness:
+    """Averaged rolling moment L (N m, about x_b, body axes; + lowers the right wing) of tethered runs at the trim
+    against each roll input (rad), the central-difference slopes at zero (N m/rad) and the cost."""
+
+    inputs_rad: np.ndarray
+    rolling_moment: dict[str, np.ndarray]
+    yawing_moment: dict[str, np.ndarray]
+    side_force: dict[str, np.ndarray]
+    derivatives: dict[str, float]
+    step_rad: float
+    model: str
+    speed_m_s: float
+    wall_time_s: float
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "inputs_rad": self.inputs_rad.tolist(),
+            "inputs_deg": np.degrees(self.inputs_rad).tolist(),
+            "rolling_moment_n_m": {k: v.tolist() for k, v in self.rolling_moment.items()},
+            "yawing_moment_n_m": {k: v.tolist() for k, v in self.yawing_moment.items()},
+            "side_force_n": {k: v.tolist() for k, v in self.side_force.items()},
+            "derivatives_n_m_per_rad": self.derivatives,
+            "step_rad": self.step_rad,
+            "model": self.model,
+            "speed_m_s": self.speed_m_s,
+            "wall_time_s": self.wall_time_s,
+            "conventions": "body axes x fwd, y left, z dorsal; L > 0 lowers the right wing; inputs right minus left",
+        }
+
+    def report(self) -> str:
+        return (
+            f"roll-input effectiveness at the {self.speed_m_s:g} m/s trim ({self.model}; central differences "
+            f"±{math.degrees(self.step_rad):g} deg): dL/d(dphi_amp) = {self.derivatives['L_dphi_amp']:+.4e} N m/rad, "
+            f"dL/d(dalpha0) = {self.derivatives['L_dalpha0']:+.4e} N m/rad"
+        )
+
+    def plot(self, path: str | Path) -> Path:
+        """Paper Fig. 7: rolling moment against (a) Δφ_amp and (b) Δα0 (and the yawing moment they bring)."""
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, ax = plt.subplots(1, 2, figsize=(10, 4))
+        deg = np.degrees(self.inputs_rad)
+        for a, (name, label) in zip(ax, (("dphi_amp", "(a) Δφ_amp (deg)"), ("dalpha0", "(b) Δα0 (deg)")), strict=True):
+            a.plot(deg, self.rolling_moment[name] * 1e6, "o-", label="rolling moment L")
+            a.plot(deg, self.yawing_moment[name] * 1e6, "s--", ms=3, label="yawing moment N")
+            d = self.derivatives[f"L_{name}"]
+            a.plot(deg, d * self.inputs_rad * 1e6, "k:", lw=0.8, label=f"slope at 0: {d * 1e6:+.1f} µN m/rad")
+            a.axhline(0, color="k", lw=0.5)
+            a.axvline(0, color="k", lw=0.5)
+            a.set(xlabel=label, ylabel="wingbeat-averaged moment (µN m)")
+            a.grid(alpha=0.3)
+            a.legend(fontsize=8)
+        fig.suptitle(
+            f"Fig. 7: effect of the roll inputs on the rolling moment ({self.speed_m_s:g} m/s trim, {self.model})"
+        )
+        fig.tight_layout()
+        p = Path(path)
+        p.parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(p, dpi=120)
+        plt.close(fig)
+        return p
+
+
+def roll_effectiveness(
+    trim_result: Any,
+    *,
+    inputs_deg: tuple[float, ...] = (-10.0, -5.0, -2.0, 0.0, 2.0, 5.0, 10.0),
+    step_deg: float = 2.0,
+    steps_per_wingbeat: int | None = None,
+    wingbeats: int | None = None,
+) -> RollEffectiveness:
+    """Paper Fig. 7 by tethered runs at ``trim_result`` (its vehicle and pitch, body held fixed): the averaged
+    rolling moment (and yawing moment, side force) over ``inputs_deg`` of each roll input, the other zero; slopes
+    by central differences of ±``step_deg`` (the same steps as :data:`fwmav.stability.CONTROL_STEPS`)."""
+    from fwmav.frames import R_G_b_from_euler
+    from fwmav.trim import tethered_loads
+
+    t0 = time.perf_counter()
+    veh = trim_result.vehicle
+    pitch = float(trim_result.body_pitch_rad)
+    R0 = R_G_b_from_euler(0.0, pitch, 0.0)
+    st = trim_result.settings
+    N = int(steps_per_wingbeat or st.steps_per_wingbeat)
+    nb = int(wingbeats or st.runs_for(trim_result.model))
+    opts = st.model_options or None
+
+    def load(**kw: float) -> np.ndarray:
+        tl = tethered_loads(
+            veh,
+            float(trim_result.speed_m_s),
+            pitch,
+            trim_result.model,
+            wingbeats=nb,
+            steps_per_wingbeat=N,
+            model_options=opts,
+            inputs=KinematicInputs(**kw),
+        )
+        return np.concatenate([R0.T @ tl.force_G, R0.T @ tl.moment_G])
+
+    x = np.radians(np.asarray(inputs_deg, dtype=float))
+    L: dict[str, np.ndarray] = {}
+    Nm: dict[str, np.ndarray] = {}
+    Y: dict[str, np.ndarray] = {}
+    deriv: dict[str, float] = {}
+    h = math.radians(step_deg)
+    for name in ROLL_CONTROLS:
+        rows = np.array([load(**{name: float(v)}) for v in x])
+        L[name], Nm[name], Y[name] = rows[:, 3], rows[:, 5], rows[:, 1]
+        fp, fm = load(**{name: h}), load(**{name: -h})
+        d = (fp - fm) / (2 * h)
+        deriv[f"L_{name}"] = float(d[3])
+        deriv[f"N_{name}"] = float(d[5])
+        deriv[f"Y_{name}"] = float(d[1])
+    return RollEffectiveness(
+        x, L, Nm, Y, deriv, h, str(trim_result.model), float(trim_result.speed_m_s), time.perf_counter() - t0
+    )
+
+
+__all__ = [
+    "DPHI_AMP_LIMIT",
+    "DALPHA0_LIMIT",
+    "ROLL_RAMP_WINGBEATS",
+    "ROLL_WEIGHTS",
+    "LATERAL_STATES",
+    "ROLL_CONTROLS",
+    "LateralWingbeatMap",
+    "RollGains",
+    "RollController",
+    "RollEffectiveness",
+    "body_lateral_state",
+    "design_roll_gains",
+    "lateral_map_from_stability",
+    "identify_lateral_map_at",
+    "roll_gains_for_trim",
+    "roll_effectiveness",
+]

@@ -8,6 +8,8 @@ from pathlib import Path
 
 
 def register(sub: argparse._SubParsersAction) -> None:
+    from fwmav.commands._climb_options import add_climb_arguments
+
     p = sub.add_parser(
         "climb",
         help="simulate a climb from hover: frequency raised by --df, pitch held at --theta-cmd; EPA, figures",
@@ -23,17 +25,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--df", default="4", metavar="HZ", help="frequency increase over hover, Hz (default 4)")
     p.add_argument("--theta-cmd", default="10deg", metavar="ANGLE", help="pitch command (default 10deg)")
-    p.add_argument("--vehicle", metavar="TOML", help="vehicle file (default: the built-in hawkmoth)")
-    p.add_argument("--model", default="quasi-steady", choices=["quasi-steady", "uvlm"], help="aerodynamic model")
-    p.add_argument("--wingbeats", type=int, default=None, help="largest number of wingbeats (default 150)")
-    p.add_argument("--steps-per-wingbeat", type=int, default=None, help="time steps per wingbeat (default 24)")
-    p.add_argument(
-        "--law",
-        default="lqi",
-        choices=["lqi", "pid"],
-        help="pitch control law: 'lqi' (gain schedule along the trimmed climb, default) or 'pid' "
-        "(paper Eq. 10 with the hover gains)",
-    )
+    add_climb_arguments(p, per_climb=False)
     p.add_argument("--out", metavar="DIR", default="fwmav-climb", help="output folder (default ./fwmav-climb)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.add_argument("--no-plots", action="store_true", help="skip the figure")

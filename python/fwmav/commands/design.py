@@ -7,6 +7,7 @@ import sys
 
 
 def register(sub: argparse._SubParsersAction) -> None:
+    from fwmav.commands._climb_options import add_climb_arguments
     from fwmav.sweep import add_runner_arguments
 
     p = sub.add_parser(
@@ -21,19 +22,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         ),
     )
     p.add_argument("--out", metavar="DIR", default="fwmav-design", help="output folder (default ./fwmav-design)")
-    p.add_argument("--vehicle", metavar="TOML", help="vehicle file (default: the built-in hawkmoth)")
-    p.add_argument("--model", default="quasi-steady", choices=["quasi-steady", "uvlm"], help="aerodynamic model")
     p.add_argument("--df", default=None, metavar="RANGE", help="frequency increases, Hz (default 1:7:1)")
     p.add_argument("--theta-cmd", default=None, metavar="RANGE", help="pitch commands (default 0:theta_hover:0.2rad)")
-    p.add_argument("--wingbeats", type=int, default=None, help="largest number of wingbeats per climb (default 150)")
-    p.add_argument("--steps-per-wingbeat", type=int, default=None, help="time steps per wingbeat (default 24)")
-    p.add_argument(
-        "--law",
-        default="lqi",
-        choices=["lqi", "pid"],
-        help="pitch control law: 'lqi' (gain schedule along the trimmed climb, default) or 'pid' (paper "
-        "Eq. 10 with the hover gains)",
-    )
+    add_climb_arguments(p, per_climb=True)
     p.add_argument("--json", action="store_true", help="print summary.json")
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
     add_runner_arguments(p)

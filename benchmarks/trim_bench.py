@@ -17,7 +17,10 @@ about 5 s for the quasi-steady row; the UVLM rows take minutes (about 2-3 s per 
 cores); run it with ``nice -n 10``.
 
 Measured (this machine, 30 UVLM steps per wingbeat, 5-wingbeat Newton runs averaged over the last 2, an
-11-wingbeat verification run). At the UVLM defaults of 2026-12-14 (wake nodes kept a core radius off the wings):
+11-wingbeat verification run). At the UVLM defaults of 2026-12-14 (wake nodes passing through the wings):
+quasi-steady 0.85 s, 17 runs, 26 wingbeats; UVLM cold 7 runs, 41 UVLM wingbeats, 8.8 s (24.387 Hz); UVLM seeded 14
+runs, 42 UVLM wingbeats (+17 quasi-steady ones), 9.3 s (24.400 Hz): ratio 1.02, the target of 0.5 is NOT met (the
+cold start converged in 2 Newton steps). With the nodes kept a core radius off the wings (earlier on 2026-12-14):
 quasi-steady 1.4 s, 17 runs, 26 wingbeats; UVLM cold 7 runs, 41 UVLM wingbeats, 12.3 s (24.368 Hz); UVLM seeded 13
 runs, 31 UVLM wingbeats (+17 quasi-steady ones), 10.2 s (24.366 Hz): ratio 0.76, the target of 0.5 is NOT met. At
 the UVLM defaults of 2026-12-13 (8×10 panels per wing, 1-wingbeat wake, isolated body; the trace below is of that

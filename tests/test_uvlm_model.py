@@ -36,6 +36,28 @@ def test_bad_model_options_are_clear_errors() -> None:
 SMALL = {"n_chord": 3, "n_span": 8}
 
 
+def test_wing_crossing_option_reaches_the_solver() -> None:
+    v = hawkmoth()
+    with pytest.raises(ConfigError, match="wing_crossing.*'glued'"):
+        UVLMModel(wing_crossing="glued")
+    assert UVLMModel().options["wing_crossing"] == "pass-through"
+    # in hover the wing sweeps back through its wake every half-stroke, so the two rules see different wakes
+    lift = {}
+    for rule in ("pass-through", "put-back"):
+        h = simulate(
+            v,
+            "uvlm",
+            State.hover(v),
+            wingbeats=2,
+            steps_per_wingbeat=12,
+            mode="tethered",
+            model_options={**SMALL, "wing_crossing": rule},
+        )
+        lift[rule] = h["wb_aero_force_total_G"][-1, 2]
+    assert np.all(np.isfinite(list(lift.values())))
+    assert lift["pass-through"] != lift["put-back"]
+
+
 def test_wing_overlap_is_recorded_when_the_wings_reach_across_the_body_plane() -> None:
     # the hawkmoth's +-58 deg stroke: at zero sweep bias both wings stay on their own side of the body's plane of
     # symmetry; at 40 deg they sweep 98 deg forward and the lattices interpenetrate by about a root chord

@@ -13,32 +13,27 @@ KNOWN_DEVIATIONS = {
     "8x40 code to 0.2 %) lies 3.0 % below Helmbold's approximate formula, the issue asks for 2.5 %; the same lattice "
     "reproduces the exact circular wing (Kinner 1.790) to 0.1 % (lift_slope_circular), where Helmbold is 2.2 % high, "
     "and lies 3.6/3.8/3.0/2.3 % below Helmbold at AR 2/4/6/8: the formula's error, not the lattice's",
-    "convergence_steps_hover": "quick (10/20/40 steps): the 10-step level lies outside the asymptotic range (19.19,"
-    " 17.90, 17.81 mN, Richardson error at 10 steps 7.5 %); the full study at the default (40/80/160: 17.79, 17.83,"
-    " 17.89 mN) puts the error at 40 steps at 1.6 %",
-    "convergence_steps_forward": "at 1 m/s the cycle-mean lift converges slowly in steps per wingbeat (quick "
-    "10/20/40: 20.66, 21.09, 21.42 mN; full 40/80/160: 21.41, 21.67, 21.84 mN, periodic runs, order 0.52): "
-    "Richardson error at 40 steps 4.1 %; the shed vorticity at 40 steps is 7.7 mm apart at the tip, twice the 3.7 "
-    "mm core",
-    "convergence_wake_hover": "the longer wakes are chaotic and their means carry noise: full 1/2/4 wingbeats "
-    "17.77, 17.47, 17.47 mN (the 2- and 4-wingbeat means agree to 0.001 mN, standard errors 0.02 and 0.09 mN, but "
-    "the tiny second difference has the wrong sign, so the bound is Eca & Hoekstra's 3 x 0.30 mN: 5.1 %; an earlier"
-    " run of the same put-back rule passed at 2.0 %); quick (20 steps) 17.90, 17.67, 17.14 mN: 9.0 %",
-    "convergence_wake_forward": "quick only (20 steps; thrust -3.27, -3.52, -3.79 mN at 1/2/4 wingbeats: 3.8 % of "
-    "|F|); the full study at the defaults passes in this run (lift 21.41, 20.95, 20.85 mN: 2.8 %; thrust 1.0 %), "
-    "but its 2- and 4-wingbeat runs are chaotic (standard errors 0.13, 0.28 mN) and an earlier run gave 5.4 %",
-    "convergence_mesh_hover": "in hover the lift rises with spanwise refinement (full 10/20/40: 17.79, 17.95, 18.22"
-    " mN, error bound 5.2 %; with the earlier put-back at 0.05 sqrt(area) 17.86, 17.99, 18.57) while the first "
-    "wingbeat is converged: the young wake's filaments are farther apart (7.6 mm mid-span at 10 panels) than its "
-    "core (3.7 mm); quick chordwise 4/8/16 (17.54, 17.90, 18.01 mN) is first order, error at 4 panels 3.2 %",
-    "convergence_mesh_forward": "quick only (n_span 5/10/20: the 5-panel span is outside the asymptotic range, lift"
-    " 21.36, 21.09, 21.38 mN, thrust -2.81, -3.27, -3.53 mN); the full study at the defaults passes (chordwise lift"
-    " 1.0 %, thrust 0.3 %; spanwise lift 2.7 %, thrust 2.2 %)",
-    "wing_body_wake": "the body's wingbeat-mean lift in the coupled hover changes by 0.56 % of the lift from "
-    "wingbeat 2 to 3 while the wings alone, with their wake nodes kept a core radius off the wings, are periodic "
-    "(0.02 %); with the earlier put-back (0.05 sqrt(area)) the wings changed by 2.5 % and the body by 1.3 %, which "
-    "passed the relative bound: the body force is no less steady than before, but it is not periodic in a periodic "
-    "flow (open, issue 2)",
+    "convergence_steps_hover": "quick (10/20/40 steps): the 10-step level lies outside the asymptotic range (19.20,"
+    " 17.89, 17.81 mN, Richardson error at 10 steps 7.5 %); the full study at the default (40/80/160: 17.79, 17.81,"
+    " 17.87 mN) puts the error at 40 steps at 1.6 %",
+    "convergence_steps_forward": "quick (10/20/40: lift 20.64, 21.03, 21.44 mN, differences not shrinking: 6.1 %); "
+    "full 40/80/160 (wake passing through the wings): 21.44, 21.48, 21.55 mN, error bound 1.0 % (thrust 1.1 %), but "
+    "the differences (0.2, 0.3 %) grow, so the observed order is negative (with the wake put back a core radius off "
+    "the wings: 21.41, 21.67, 21.84 mN, order 0.52, Richardson 4.1 %)",
+    "convergence_wake_hover": "quick (20 steps) 17.88, 17.68, 17.18 mN at 1/2/4 wingbeats: the longer wakes are "
+    "chaotic and not monotone, 8.6 %; the full study (40 steps, 21 wingbeats) converges: 17.77, 17.46, 17.39 mN, "
+    "Richardson 2.4 %",
+    "convergence_wake_forward": "the 2- and 4-wingbeat wakes at 1 m/s are chaotic: full 21.44, 20.73, 20.89 mN "
+    "(standard errors 0.14, 0.22 mN over 21 wingbeats), not monotone, bound 3 x 0.71 mN = 10 % (thrust 5.3 % of "
+    "|F|); quick thrust -3.27, -3.37, -3.62 mN (3.5 %). The 1-wingbeat wake lifts 3 % more than the longer ones",
+    "convergence_mesh_hover": "in hover the lift rises with spanwise refinement (full 10/20/40: 17.79, 17.94, 18.25"
+    " mN, error bound 5.9 %) while the first wingbeat is converged; one wing alone converges (18.59, 18.93, 18.99 "
+    "mN, Richardson 2.2 %): the interaction of the two wings' wakes; quick chordwise 4/8/16 (17.53, 17.89, 17.99 "
+    "mN) is first order, error at 4 panels 3.3 %, and quick spanwise 5/10/20 is outside the asymptotic range",
+    "convergence_mesh_forward": "quick (n_chord 4/8/16: lift error 3.1 % at 4 panels, the thrust's tiny differences "
+    "-3.28, -3.27, -3.25 mN do not shrink; n_span 5/10/20 outside the asymptotic range, 21.36, 21.03, 21.32 mN); "
+    "full at the defaults: chordwise lift 0.9 %, thrust 0.3 %, spanwise lift 2.8 %, but spanwise thrust 3.1 % of |F| "
+    "(-3.50, -3.73, -3.57 mN)",
 }
 
 

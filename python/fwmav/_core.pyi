@@ -98,6 +98,7 @@ class UvlmSolver:
         lev: str | None = None,
         body: BodyMesh | None = None,
         body_far_field_ratio: float | None = None,
+        wing_crossing: str | None = None,
     ) -> UvlmSolver: ...
     def step(
         self,

@@ -37,8 +37,9 @@ wingbeat, 5-wingbeat runs averaged over the last 2; "UVLM 4×10" with the mesh a
 defaults before 2026-12-13, ``fwmav trim --model uvlm --out D`` then ``fwmav stability --trim D/trim.json
 --no-controls``, 16 runs, 80 UVLM wingbeats, 117 s; "UVLM 8×10" at the defaults of 2026-12-13, 8×10 panels and
 a 1-wingbeat wake, ``fwmav stability --model uvlm``, 24 runs with the control derivatives, 120 wingbeats, 124 s;
-"UVLM 8×10 r_c" at the current defaults, the same with wake nodes kept a core radius off the wings, 24 runs,
-120 wingbeats, 184 s on a loaded machine):
+"UVLM 8×10 r_c" the same with wake nodes kept a core radius off the wings (2026-12-14), 24 runs, 120 wingbeats,
+184 s on a loaded machine; "UVLM 8×10 pass" at the current defaults, wake nodes passing through the wings, 24 runs,
+120 wingbeats, 118 s):
 
 ================  ======================  ===============  ===============
 model             unstable oscillatory    slow subsidence  fast subsidence
@@ -47,6 +48,7 @@ quasi-steady      +6.85 ± 16.5i           -3.10            -22.1
 UVLM 4×10         +3.23 ± 12.9i           -1.75            -20.5
 UVLM 8×10         +3.82 ± 13.2i           -1.19            -19.6
 UVLM 8×10 r_c     +4.26 ± 14.0i           -1.26            -20.3
+UVLM 8×10 pass    +4.27 ± 14.0i           -1.28            -20.4
 ================  ======================  ===============  ===============
 
 The same structure (Sun and co-workers' averaged models, paper Figure 4: hover is unstable); the UVLM mode is
@@ -57,7 +59,8 @@ are +3.24 ± 12.7i, -1.22, -20.1 (the oscillatory and fast modes move by 2 %, th
 (default steps) +7.73 (divergence), -11.0, -18.0, -63.1, with doubled steps +7.80, -14.6 ± 1.2i, -63.1 (the two
 middle roots are nearly equal and pair up); quasi-steady lateral +12.9, -22.8 ± 9.0i, -87.3. At the current UVLM
 defaults of 2026-12-13 (8×10, 1-wingbeat wake, periodic flow): lateral +9.38 (divergence), -15.3 ± 4.3i, -61.0;
-with the put-back at the core radius (current): +8.43, -15.2 ± 2.9i, -59.0.
+with the put-back at the core radius: +8.43, -15.2 ± 2.9i, -59.0; passing through (current): +8.19, -14.9 ± 2.8i,
+-59.4.
 """
 
 from __future__ import annotations

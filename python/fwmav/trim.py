@@ -85,8 +85,9 @@ UVLM hover trim as in ``fwmav design``, 4 x 10 panels and a 2-wingbeat wake: 23.
 body pitch -19.7 deg, 55.8 mW tethered, 0.855 of the UVLM hover's 65.3 mW at 24.77 Hz; 7 iterations, 14 runs, 76
 UVLM wingbeats, 41 s; window means 1e-4, 2e-5, 2e-5 with σ ≤ 2e-6: at 3 m/s the wake is carried away and the
 wingbeat scatter is 1e-3 of the hover's; at the defaults of 2026-12-14, 8 x 10 panels, a 1-wingbeat wake and wake
-nodes kept a core radius off the wings: 23.79 Hz, -99.4 deg, -25.7 deg, 57.7 mW, 0.93 of the hover's 61.7 mW at
-24.37 Hz, 10 iterations, 20 s), like
+nodes passing through the wings: 23.81 Hz, -99.5 deg, -25.7 deg, 57.8 mW, 0.94 of the hover's 61.8 mW at 24.39 Hz,
+10 iterations, 93 runs, 292 UVLM wingbeats, 80 s on a loaded machine; with the nodes put back a core radius off the
+wings: 23.79 Hz, -99.4 deg, -25.7 deg, 57.7 mW, 20 s), like
 the quasi-steady hover-set trim: the power is a valid cruise trim's, the attitude is not a hawkmoth's.
 ``'least-change'`` keeps the anchored solve on the wake model; the quasi-steady model always uses it.
 
@@ -111,7 +112,8 @@ before 2026-12-13): σ = 0.0044, 0.0047, 0.0072, effective tolerances 0.0031, 0.
 window means +9.8e-4, -2.8e-4, -1.75e-3 (0.35 of them). At the current defaults (8 x 10, 1-wingbeat wake) the
 tethered flow is nearly periodic: σ = 0.0011, 0.0022, 0.0011, F_z alone scatter-limited (0.0015), and the hover
 trim was 24.30 Hz, 38.04 deg, 61.5 mW (seeded: 4 Newton steps, one polishing step, 42 UVLM wingbeats); with the
-wings' put-back at the core radius (2026-12-14) it is 24.37 Hz, 38.03 deg, 61.7 mW (7 runs, 41 UVLM wingbeats).
+wings' put-back at the core radius (2026-12-14) it was 24.37 Hz, 38.03 deg, 61.7 mW (7 runs, 41 UVLM wingbeats), with
+the wake passing through the wings (the default since) 24.39 Hz, 38.03 deg, 61.8 mW (7 runs, 41 UVLM wingbeats).
 The Newton runs' own target (1e-3 on a 2-wingbeat mean) is then below what such a mean resolves, and their residual
 is not smooth at that level (jumps from the wake's discrete corrections, :data:`MIN_TRIM_STEPS_PER_WINGBEAT`): when
 Newton stalls (no decrease with a fresh Jacobian, or the iteration limit) with every criterion of its last run

@@ -19,7 +19,8 @@ A closed body (:class:`BodyMesh`, in its body frame b) can be solved together wi
 returns the body's force and moment (``StepLoads.body_force_G``, ``body_moment_G``).
 
 Options are named values (``wake="free" | "prescribed"``, ``core="vatistas2" | "scully" | "rankine"``,
-``core_growth="lamb-oseen" | "constant"``, ``lev="off" | "polhamus"``); defaults are the Rust core's.
+``core_growth="lamb-oseen" | "constant"``, ``lev="off" | "polhamus"``, ``wing_crossing="put-back" |
+"pass-through"``); defaults are the Rust core's.
 """
 
 from __future__ import annotations
@@ -118,6 +119,7 @@ class Simulation:
         lev: str | None = None,
         body: BodyMesh | None = None,
         body_far_field_ratio: float | None = None,
+        wing_crossing: str | None = None,
     ) -> None:
         """Options left at None take the Rust core's defaults (see :meth:`options`); ``wake_max_rows=None``
         means an unbounded wake and ``-1`` the core's default bound. ``body``: a closed body mesh solved with the
@@ -141,6 +143,7 @@ class Simulation:
             lev=lev,
             body=body,
             body_far_field_ratio=body_far_field_ratio,
+            wing_crossing=wing_crossing,
         )
         self.has_body = body is not None
 

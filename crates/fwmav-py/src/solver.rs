@@ -9,7 +9,7 @@ use uvlm_core::biot_savart::CoreGrowth;
 use uvlm_core::geometry::{RigidMotion, Vec3};
 use uvlm_core::loads::LevModel;
 use uvlm_core::solver::{self, SolverOptions};
-use uvlm_core::wake::WakeModel;
+use uvlm_core::wake::{WakeModel, WingCrossing};
 
 use crate::body::BodyMesh;
 use crate::convert::{mat3s, to_array1, to_array2, vec3, vec3s};
@@ -22,6 +22,18 @@ fn parse_wake(name: &str) -> PyResult<WakeModel> {
         "free" => Ok(WakeModel::Free),
         "prescribed" => Ok(WakeModel::Prescribed),
         other => Err(config_error("wake", format!("{other:?}"), "'free' or 'prescribed'")),
+    }
+}
+
+fn parse_wing_crossing(name: &str) -> PyResult<WingCrossing> {
+    match name {
+        "put-back" => Ok(WingCrossing::PutBack),
+        "pass-through" => Ok(WingCrossing::PassThrough),
+        other => Err(config_error(
+            "wing_crossing",
+            format!("{other:?}"),
+            "'put-back' or 'pass-through'",
+        )),
     }
 }
 
@@ -72,7 +84,8 @@ impl UvlmSolver {
     #[pyo3(signature = (
         surfaces, rho = None, freestream_g = None, wake = None, core = None, core_radius_m = None,
         core_growth = None, eddy_viscosity_coefficient = None, kinematic_viscosity = None,
-        bound_core_radius_m = None, wake_max_rows = None, lev = None, body = None, body_far_field_ratio = None
+        bound_core_radius_m = None, wake_max_rows = None, lev = None, body = None, body_far_field_ratio = None,
+        wing_crossing = None
     ))]
     #[allow(clippy::too_many_arguments)]
     fn new(
@@ -90,6 +103,7 @@ impl UvlmSolver {
         lev: Option<&str>,
         body: Option<BodyMesh>,
         body_far_field_ratio: Option<f64>,
+        wing_crossing: Option<&str>,
     ) -> PyResult<Self> {
         let mut options = SolverOptions::default();
         if let Some(v) = rho {
@@ -138,6 +152,9 @@ impl UvlmSolver {
         if let Some(v) = body_far_field_ratio {
             options.body_far_field_ratio = v;
         }
+        if let Some(name) = wing_crossing {
+            options.wing_crossing = parse_wing_crossing(name)?;
+        }
         let meshes = surfaces.into_iter().map(|s| s.inner).collect();
         let inner = solver::UvlmSolver::with_body(meshes, body.map(|b| b.inner), options).map_err(to_pyerr)?;
         Ok(Self { inner })
@@ -176,6 +193,13 @@ impl UvlmSolver {
             match o.lev {
                 LevModel::Off => "off",
                 LevModel::PolhamusSuctionAnalogy => "polhamus",
+            },
+        )?;
+        d.set_item(
+            "wing_crossing",
+            match o.wing_crossing {
+                WingCrossing::PutBack => "put-back",
+                WingCrossing::PassThrough => "pass-through",
             },
         )?;
         Ok(d)

@@ -23,7 +23,7 @@ use crate::geometry::{check_finite_vec, RigidMotion, Vec3};
 use crate::lattice::SurfaceMesh;
 use crate::loads::{LevModel, StepLoads, SurfaceLoads};
 use crate::panel_influence::DEFAULT_FAR_FIELD_RATIO;
-use crate::wake::{self, SurfaceWake, WakeModel};
+use crate::wake::{self, SurfaceWake, WakeModel, WingCrossing};
 use crate::wing_body::{self, reflect, BodyState};
 use faer::linalg::solvers::Solve;
 use rayon::prelude::*;
@@ -44,7 +44,8 @@ pub struct SolverOptions {
     /// Chosen by the hover test (`tests/loads_and_wake.rs`): the wings sweep through their own wake every half
     /// stroke, and a vortex passing a collocation point at the core distance induces ~Γ/(2π r_c); at 40 steps per
     /// wingbeat a 5 % core blew up after ~3 wingbeats, 10 % grew 10× by wingbeat 10, 15 % stayed bounded with 29 %
-    /// beat-to-beat scatter, 20 % with 14 %; the mean vertical force moved 2 % between 15 and 20 %. Linear cases
+    /// beat-to-beat scatter, 20 % with 14 %; the mean vertical force moved 2 % between 15 and 20 % (measured with
+    /// the wake put back off the wings, [`WingCrossing::PutBack`]; passing through, 20 % scatters by 6.1 %). Linear cases
     /// (Wagner, Theodorsen, steady lift) are insensitive to it.
     pub core_radius_m: f64,
     /// Growth of the wake core radius with age. Default Lamb–Oseen/Squire with δ = 1 (laminar diffusion).
@@ -60,6 +61,8 @@ pub struct SolverOptions {
     pub wake_max_rows: Option<usize>,
     /// Leading-edge vortex model. Default [`LevModel::Off`] (plain potential-flow UVLM).
     pub lev: LevModel,
+    /// Wake nodes whose path would cross a lifting surface. Default [`WingCrossing::PassThrough`] (see `wake`).
+    pub wing_crossing: WingCrossing,
     /// Far-field switch of the body's panel influences (and of wing and wake rings seen by the body), in panel
     /// diameters, > 0 (`f64::INFINITY`: exact everywhere). Default [`DEFAULT_FAR_FIELD_RATIO`] (see
     /// `panel_influence` for its error).
@@ -79,6 +82,7 @@ impl Default for SolverOptions {
             bound_core_radius_m: 1e-7,
             wake_max_rows: Some(80),
             lev: LevModel::Off,
+            wing_crossing: WingCrossing::default(),
             body_far_field_ratio: DEFAULT_FAR_FIELD_RATIO,
         }
     }
@@ -493,13 +497,18 @@ impl UvlmSolver {
             }
         }
         // (2) crossings
-        if let Some(prev) = &self.prev_poses {
+        let wing_put_back = self.options.wing_crossing == WingCrossing::PutBack;
+        let prev = self
+            .prev_poses
+            .as_ref()
+            .filter(|_| wing_put_back || self.body.is_some());
+        if let Some(prev) = prev {
             for w in 0..ns {
                 for line in self.wakes[w].lines.iter_mut() {
                     let Some(old) = &line.nodes_prev else { continue };
                     for (x, xo) in line.nodes.iter_mut().zip(old) {
                         let mut first: Option<(f64, Vec3)> = None;
-                        for s in 0..ns {
+                        for s in (0..ns).filter(|_| wing_put_back) {
                             if let Some((t, fixed)) = wake::uncross(
                                 &self.surfaces[s],
                                 &self.bboxes[s],

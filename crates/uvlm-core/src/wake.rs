@@ -23,27 +23,40 @@
 //! Convection: Adams–Bashforth 2 on each node's velocity (variable-step form x += dt((1 + r/2)u_n − (r/2)u_{n−1}),
 //! r = dt_n/dt_{n−1}); a line's first move, with no velocity history, is explicit Euler (a one-off O(dt²) error).
 //!
-//! Surface crossing: a rigid surface is fixed in its local frame, so a wake node crosses it during a step exactly
-//! when the node's path, written in that frame from its previous position (previous pose) to its new position (new
-//! pose), intersects one of the surface's panels (each split into two triangles). Such a node is put back on the
-//! side it came from, at the intersection point plus the [`crossing_offset`] along the panel normal: the initial
-//! vortex-core radius of the wake (a physical length, the same for every mesh), or, for a core smaller than that,
-//! [`CROSSING_OFFSET_FRACTION`] of the panel size (√area), so that the node never lands on the surface. With several
-//! surfaces the first hit along the path (smallest path parameter, over all surfaces) is the one corrected, so the
-//! result does not depend on the order of the surfaces (which keeps a mirrored pair exactly symmetric); the corrected
-//! position is not tested again. The circulation is untouched; the correction only stops a vortex from passing
-//! through a surface, which potential flow forbids and which makes a free wake blow up in hover. Every material line
-//! is tested, the starting vortex included (its path from the trailing edge; a path that starts on a panel does not
-//! cross it).
+//! Surface crossing ([`WingCrossing`]): a rigid surface is fixed in its local frame, so a wake node crosses it during
+//! a step exactly when the node's path, written in that frame from its previous position (previous pose) to its new
+//! position (new pose), intersects one of the surface's panels (each split into two triangles). With
+//! [`WingCrossing::PutBack`] such a node is put back on the side it came from, at the intersection point plus the
+//! [`crossing_offset`] along the panel normal: the initial vortex-core radius of the wake (a physical length, the same
+//! for every mesh), or, for a core smaller than that, [`CROSSING_OFFSET_FRACTION`] of the panel size (√area), so that
+//! the node never lands on the surface. With several surfaces the first hit along the path (smallest path parameter,
+//! over all surfaces) is the one corrected, so the result does not depend on the order of the surfaces (which keeps a
+//! mirrored pair exactly symmetric); the corrected position is not tested again. The circulation is untouched. Every
+//! material line is tested, the starting vortex included (its path from the trailing edge; a path that starts on a
+//! panel does not cross it). With [`WingCrossing::PassThrough`] (the default) the lifting surfaces leave the node
+//! where the flow takes it. A closed body (`wing_body`) always puts crossing nodes back (at 0.05 √area): inside it
+//! there is no flow, and a vortex there would sit inside the body's Dirichlet problem.
 //!
-//! Why the core and not a fraction of the panel: an offset of 0.05 √area (the rule until 2026-12-14) put the node
-//! 0.02–0.2 mm from a hawkmoth wing, deep inside its 3.7 mm core, at a distance that shrinks with the mesh, and made
-//! the flapping results mesh-dependent. Measured on the tethered hawkmoth (8 x 10 panels, 40 steps per wingbeat,
-//! 1-wingbeat wake, wingbeats 4–8): the hover lift at 10/20/40 spanwise panels was 17.86, 17.99, 18.57 mN and is
-//! 17.79, 17.95, 18.22 mN; between half and twice the core radius the hover lift moves by 0.1 % (17.80, 17.79,
-//! 17.81 mN) and the 1 m/s lift by 0.2 % (21.39, 21.41, 21.38 mN); with no put-back at all, 17.79 mN at 10 panels.
-//! The convergence studies this changed are listed in `fwmav validate convergence` (issue 2). The body (`wing_body`)
-//! keeps the √area rule.
+//! Why the wings let the wake through by default. A vortex-lattice wing is a thin sheet with no inside, and the
+//! discrete flow meets no-penetration only at its collocation points; a regularised wake vortex that passes through
+//! the lattice induces a bounded velocity there (at most about Γ/(2π r_c)). The put-back enforces a condition the
+//! discrete flow does not have, at a length scale of its own (a core radius, a fifth of the hawkmoth's chord), and
+//! that length made the forward-flight results depend on the time step. Measured on the tethered hawkmoth (8 x 10
+//! panels, 1-wingbeat wake, means over wingbeats 4–8, `fwmav validate convergence`, 2026-12-14): at 1 m/s the lift at
+//! 40/80/160 steps per wingbeat is 21.41, 21.67, 21.84 mN put back (order 0.52, Richardson error 4.1 %) and 21.44,
+//! 21.48, 21.55 mN passing through (error bound 1.0 %, thrust 1.1 % of |F|). In hover the two give the same lift
+//! (17.79 mN at the defaults) and the same trend in spanwise panels (17.79, 17.94, 18.25 mN at 10/20/40 passing
+//! through; 17.79, 17.95, 18.22 put back); the hover wake bound converges passing through (17.77, 17.46, 17.39 mN at
+//! 1/2/4 wingbeats, Richardson 2.4 %), and the free hover stays bounded (half-range of the wingbeat lift 1.1 % over
+//! wingbeats 3–10). Not kept: putting a crossing node back at the normal distance it had before the step (a rule
+//! with no length scale) made the 1 m/s flow lose its periodicity (0.4 % wingbeat scatter) and moved the lift by
+//! 0.6 % per doubling of the steps.
+//!
+//! Why the core and not a fraction of the panel for the put-back: an offset of 0.05 √area (the rule until
+//! 2026-12-14) put the node 0.02–0.2 mm from a hawkmoth wing, deep inside its 3.7 mm core, at a distance that shrinks
+//! with the mesh, and made the flapping results mesh-dependent: the hover lift at 10/20/40 spanwise panels was 17.86,
+//! 17.99, 18.57 mN, with the core offset 17.79, 17.95, 18.22 mN; between half and twice the core radius the hover lift
+//! moves by 0.1 % (17.80, 17.79, 17.81 mN) and the 1 m/s lift by 0.2 % (21.39, 21.41, 21.38 mN).
 
 use crate::biot_savart::Segments;
 use crate::geometry::{RigidMotion, Vec3};
@@ -58,6 +71,18 @@ pub enum WakeModel {
     Free,
     /// Wake nodes convect with the free stream only (a rigid, prescribed wake, as in linear theory).
     Prescribed,
+}
+
+/// What happens to a wake node whose path during a step would cross a lifting surface (a wing lattice). A closed body
+/// (`wing_body`) always puts such nodes back: inside it the flow does not exist.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum WingCrossing {
+    /// Put the node back on the side it came from, [`crossing_offset`] off the panel (see the module documentation).
+    PutBack,
+    /// Leave the node where the flow takes it: the regularised kernel keeps the velocity a wake vortex induces at the
+    /// thin lattice bounded (at most about Γ/(2π r_c) for a vortex of core r_c passing a collocation point).
+    #[default]
+    PassThrough,
 }
 
 /// Where the vorticity shed during the last step is lumped, as a fraction of the distance its material travelled

@@ -6,7 +6,7 @@ use uvlm_core::geometry::{rot_y, RigidMotion, Vec3};
 use uvlm_core::lattice::{Planform, Spacing};
 use uvlm_core::loads::LevModel;
 use uvlm_core::solver::{SolverOptions, UvlmSolver};
-use uvlm_core::wake::WakeModel;
+use uvlm_core::wake::{WakeModel, WingCrossing};
 
 /// Plunging AR 6 plate (k = 0.3, pitch 3°): pressure + suction and Kutta–Joukowski forces agree within 3 % of the
 /// force amplitude at every step of the second cycle (both include the same added-mass term, the quasi-steady parts
@@ -115,12 +115,10 @@ fn wake_bound_caps_rows() {
 }
 
 /// A plate sheds a wake while moving forward in still air (prescribed wake: nodes stay where shed), dives, flies
-/// back under its wake and climbs through it. No wake node of the sheet (G z = 0, which would sit 0.2 below the
-/// plate had it been crossed) may end below the plate inside its footprint: the plate pushes those nodes ahead of it
-/// instead of passing through them (module `wake`, surface crossing). Nodes shed while flying back at z = −0.2 are
-/// 0.4 below the plate and never crossed.
-#[test]
-fn wake_nodes_do_not_cross_the_plate() {
+/// back under its wake and climbs through it. Returns the sheet's nodes (G z = 0, which would sit 0.2 below the
+/// plate had it been crossed) inside the plate's footprint after the climb, in the plate's frame. Nodes shed while
+/// flying back at z = −0.2 are 0.4 below the plate and never crossed.
+fn sheet_over_plate_after_climb(wing_crossing: WingCrossing) -> Vec<Vec3> {
     let mesh = Planform::from_chord(vec![-0.5, 0.5], &[0.4, 0.4], 0.25)
         .unwrap()
         .mesh(2, 4, Spacing::Uniform, Spacing::Uniform)
@@ -129,6 +127,7 @@ fn wake_nodes_do_not_cross_the_plate() {
         wake: WakeModel::Prescribed,
         core_radius_m: 0.02,
         wake_max_rows: None,
+        wing_crossing,
         ..SolverOptions::default()
     };
     let mut s = UvlmSolver::new(vec![mesh], opts).unwrap();
@@ -163,19 +162,36 @@ fn wake_nodes_do_not_cross_the_plate() {
     // The sheet: the oldest 41 wake lines (starting vortex + the 40 forward steps), 5 nodes each; rows are newest
     // first. (Lines shed while flying back lie in the plate's own plane, where "above" is not defined.)
     let nodes = s.wake_nodes_g(0).unwrap();
-    let sheet = &nodes[nodes.len() - 41 * 5..];
-    let mut inside = 0;
-    for p in sheet {
-        let q = pose.point_to_local(p);
+    nodes[nodes.len() - 41 * 5..]
+        .iter()
+        .map(|p| pose.point_to_local(p))
         // Interior of the footprint: a node pushed along the normal of the (pitched) plate drifts along it and may
         // slide off an edge, which is legitimate.
-        if q.x > -0.3 && q.x < 0.08 && q.y.abs() < 0.5 && q.z.abs() < 0.3 {
-            assert!(q.z > 0.0, "wake node below the plate after the climb: {q:?}");
-            inside += 1;
-        }
+        .filter(|q| q.x > -0.3 && q.x < 0.08 && q.y.abs() < 0.5 && q.z.abs() < 0.3)
+        .collect()
+}
+
+/// With [`WingCrossing::PutBack`] no node of the sheet ends below the plate: the plate pushes them ahead of it.
+#[test]
+fn wake_nodes_put_back_do_not_cross_the_plate() {
+    let inside = sheet_over_plate_after_climb(WingCrossing::PutBack);
+    for q in &inside {
+        assert!(q.z > 0.0, "wake node below the plate after the climb: {q:?}");
     }
-    println!("{inside} wake nodes over the plate, all above it");
-    assert!(inside > 10);
+    println!("{} wake nodes over the plate, all above it", inside.len());
+    assert!(inside.len() > 10);
+}
+
+/// With [`WingCrossing::PassThrough`] (the default) the same sheet is left where the flow takes it: the plate climbs
+/// through it and its nodes end below the plate (a prescribed wake does not move), none above.
+#[test]
+fn wake_nodes_pass_through_the_plate() {
+    assert_eq!(SolverOptions::default().wing_crossing, WingCrossing::PassThrough);
+    let inside = sheet_over_plate_after_climb(WingCrossing::PassThrough);
+    assert!(inside.len() > 10, "{} nodes", inside.len());
+    for q in &inside {
+        assert!(q.z < 0.0, "a node above the plate: {q:?}");
+    }
 }
 
 /// Hover of a hawkmoth-sized wing pair (R = 48.5 mm, c̄ = 18.4 mm, 26 Hz, sweep ±60°, angle of attack 45° at
@@ -183,8 +199,10 @@ fn wake_nodes_do_not_cross_the_plate() {
 /// growth, 80 wake rows = 2 wingbeats at 40 steps per wingbeat): over 10 wingbeats every load is finite, the pair
 /// stays exactly mirror-symmetric, and the wingbeat-mean vertical force stays bounded (every beat within a factor 2
 /// of the mean of beats 2–10). The wings sweep back through their own wake every half stroke, so the free wake is
-/// chaotic: measured beat-to-beat scatter 14 % (max deviation from the mean, 22.7 mN). Measured by hand: with a 15 %
-/// core 22.2 mN and 29 % scatter; 10 % grew to 200 mN by beat 10 (40 steps/beat) and 5 % blew up after ~3 beats.
+/// chaotic: measured beat-to-beat scatter 6.1 % (max deviation from the mean, 22.19 mN) with the default
+/// pass-through of wake nodes at the wings, 14 % (22.7 mN) when they were put back off the wings (until
+/// 2026-12-14). Measured by hand with the put-back: with a 15 % core 22.2 mN and 29 % scatter; 10 % grew to 200 mN
+/// by beat 10 (40 steps/beat) and 5 % blew up after ~3 beats.
 #[test]
 fn hawkmoth_hover_free_wake_stays_bounded() {
     let (r, c) = (0.0485, 0.0184);

@@ -41,6 +41,7 @@ from fwmav.errors import invalid
 
 SIDES = ("left", "right")
 BODY_MODELS = ("off", "isolated", "coupled")
+WING_CROSSINGS = ("put-back", "pass-through")
 
 
 class UVLMModel(AeroModel):
@@ -51,23 +52,31 @@ class UVLMModel(AeroModel):
     - ``n_chord``, ``n_span``: panels per wing (chordwise uniform, spanwise cosine-clustered at root and tip).
       Defaults 8 x 10, chosen by ``fwmav validate convergence_mesh`` (levels default, 2x, 4x; means over wingbeats
       4-8): at 4 chordwise panels the cycle-mean lift is first order with an estimated error of 3.4 % in hover and
-      6.4 % at 1 m/s; at 8, 1.6 % and 1.0 % (8 costs about 1.5 x the step time of 4: the wake, shed along the
-      span, does not grow with n_chord; figures of 2026-12-14, wake nodes kept a core radius off the wings).
-      Spanwise, 10 panels are within 2.7 % at 1 m/s, but in hover the lift rises with spanwise refinement (17.79,
-      17.95, 18.22 mN at 10, 20, 40; 17.86, 17.99, 18.57 with the earlier put-back; the same with uniform spacing)
-      while the first wingbeat's lift is converged (22.37, 22.22, 22.22 mN): the wing's interaction with its
-      one-wingbeat-old wake, whose young filaments lie farther apart than the core, an open item of issue 2.
+      6.4 % at 1 m/s; at 8, 1.6 % and 0.9 % (8 costs about 1.5 x the step time of 4: the wake, shed along the
+      span, does not grow with n_chord; figures of 2026-12-14, wake passing through the wings). Spanwise, 10
+      panels are within 2.8 % in lift at 1 m/s (thrust 3.1 % of |F|), but in hover the lift rises with spanwise
+      refinement (17.79, 17.94, 18.25 mN at 10, 20, 40; the same with the wake put back off the wings, and with
+      uniform spacing) while the first wingbeat's lift is converged (22.37, 22.22, 22.22 mN). The cause is the
+      interaction of the two wings' wakes: one wing alone (its force doubled) converges, 18.59, 18.93, 18.99 mN
+      (order 2.5, Richardson error 2.2 %) and exactly periodic, while the pair with its hinges moved 10 mm further
+      apart still rises (17.84, 18.35, 18.63 mN). Open item of issue 2.
     - ``wake``: ``"free"`` (default) or ``"prescribed"``.
+    - ``wing_crossing``: ``"pass-through"`` (default) or ``"put-back"``: what happens to a wake node whose path
+      during a step would cross a wing (Rust ``uvlm_core::wake::WingCrossing``). Passing through, the 1 m/s lift
+      converges in the time step (21.44, 21.48, 21.55 mN at 40/80/160 steps per wingbeat, error bound 1.0 %); put
+      back a core radius off the wing it creeps up (21.41, 21.67, 21.84 mN, Richardson error 4.1 %). Hover is the
+      same either way (17.79 mN). A coupled body always keeps the wake out of itself.
     - ``wake_wingbeats``: wake rows older than this many wingbeats are dropped (bounded cost per step). Default 1:
-      with it the tethered flow is periodic (wingbeat-to-wingbeat scatter of the lift 0.15 % in hover, 0.01 % at
-      1 m/s, wingbeats 4-30), so trims, maps and convergence studies see a smooth function of their inputs; with 2
-      the wing meets the wake of the wingbeat before after each stroke reversal and the wingbeat means scatter by
-      0.7 % (hover) to 3 % (1 m/s), with 4 by 1.5-5 %. The truncation is not converged to 3 % in hover: at 8 x 10
-      panels the hover lift is 17.77, 17.47, 17.47 mN for 1, 2, 4 wingbeats (1.7 % above the longer wakes, bound
-      5.1 % because the noise-level second difference has the wrong sign), at 1 m/s 21.41, 20.95, 20.85 mN (2.8 %;
-      5.4 % in another run of the chaotic longer wakes) (``convergence_wake_*``, 2026-12-14); the longer bounds buy
-      that accuracy with the scatter above and 2-4 x the step cost. Over wingbeats 4-30 of the tethered hover at the
-      defaults the lift's standard deviation is 0.25 % (exactly periodic from wingbeat ~20), at 1 m/s 0.09 %.
+      with it the tethered flow is periodic (standard deviation of the wingbeat-mean lift over wingbeats 4-30
+      0.26 % in hover, half-range 0.8 %, settling to 0.003 % over the last ten; 0.003 % at 1 m/s), so trims, maps
+      and convergence studies see a smooth function of their inputs; with 2 the wing meets the wake of the
+      wingbeat before after each stroke reversal and the wingbeat means scatter by 0.7 % (hover) to 3 % (1 m/s),
+      with 4 by 1.5-5 %. At 8 x 10 panels the hover lift is 17.77, 17.46, 17.39 mN
+      for 1, 2, 4 wingbeats (Richardson error 2.4 %); at 1 m/s 21.44, 20.73, 20.89 mN: the 1-wingbeat wake lifts
+      3 % more than the longer ones, whose chaotic means (standard errors 0.14, 0.22 mN over 21 wingbeats) do not
+      converge monotonically, so the bound is 3 x the largest difference, 10 % (``convergence_wake_*``, 2026-12-14;
+      with the wake put back, 21.41, 20.95, 20.85 mN, 2.8 % in one run and 5.4 % in another). The longer bounds
+      buy that accuracy with the scatter above and 2-4 x the step cost.
     - ``core_radius_chords``: initial vortex-core radius of the wake as a fraction of the mean chord (default 0.20:
       smaller cores let the hover wake blow up, 0.05 within ~3 wingbeats). The core grows with wake age by
       Lamb–Oseen/Squire diffusion r_c² = r_c0² + 4 α_L δ ν τ (``core_growth``, ``eddy_viscosity_coefficient`` δ).
@@ -130,7 +139,10 @@ class UVLMModel(AeroModel):
         body: str = "isolated",
         body_panels: tuple[int, int] = (12, 12),
         root_cutout_m: float | None = None,
+        wing_crossing: str = "pass-through",
     ) -> None:
+        if wing_crossing not in WING_CROSSINGS:
+            raise invalid("wing_crossing", wing_crossing, f"one of {', '.join(WING_CROSSINGS)}")
         if body not in BODY_MODELS:
             raise invalid("body", body, f"one of {', '.join(BODY_MODELS)}")
         if root_cutout_m is not None:
@@ -157,6 +169,7 @@ class UVLMModel(AeroModel):
             body=body,
             body_panels=tuple(int(n) for n in body_panels),
             root_cutout_m=root_cutout_m,
+            wing_crossing=wing_crossing,
         )
         self.root_cutout = None
         self.root_cutout_area_fraction = None
@@ -219,6 +232,7 @@ class UVLMModel(AeroModel):
             wake_max_rows=max(1, round(o["wake_wingbeats"] * steps_per_wingbeat)),
             lev=o["lev"],
             body=self._body_mesh if o["body"] == "coupled" else None,
+            wing_crossing=o["wing_crossing"],
         )
 
     def step(self, t: float, dt: float, body: BodyMotion, wings: dict[str, WingMotion]) -> AeroLoads:

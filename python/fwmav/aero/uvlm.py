@@ -88,9 +88,10 @@ class UVLMModel(AeroModel):
       (measured at 40 steps per wingbeat, wingbeats 3–10): δ = 100 is the smallest value with a scatter below
       2 %, and the mean lift is sensitive to it at the 5–10 % level (reported by ``fwmav validate convergence``).
       Sensitivity to the initial core (``convergence_core_radius``, 40 steps per wingbeat, wingbeats 2–4, the
-      defaults of 2026-12-13): the mean lift is 16.18, 17.92, 19.46 mN in hover and 19.73, 22.06, 23.01 mN at 1 m/s
-      for 0.1, 0.2, 0.3 mean chords (18 % and 15 % of the default over the range); the 1 m/s thrust moves by 2.2 %
-      of the resultant force (at the earlier 4 x 10 mesh, 20 steps: 14.9, 16.9, 18.9 and 18.2, 20.8, 23.0 mN).
+      current defaults, 2026-12-14): the mean lift is 16.17, 17.89, 19.44 mN in hover and 19.47, 21.54, 23.18 mN at
+      1 m/s for 0.1, 0.2, 0.3 mean chords (18 % and 17 % of the default over the range); the 1 m/s thrust moves by
+      2.2 % of the resultant force (at the defaults of 2026-12-13: 16.18, 17.92, 19.46 and 19.73, 22.06, 23.01 mN;
+      at the earlier 4 x 10 mesh, 20 steps: 14.9, 16.9, 18.9 and 18.2, 20.8, 23.0 mN).
       The core acts mainly through the young wake: the first wingbeat's lift already moves as much. Why 0.20:
       smaller cores converge worse in the time step
       (0.02–0.1 c: the wing's travel per step, up to 0.4 c at the tip at 40 steps, is several core radii, so the
@@ -109,7 +110,7 @@ class UVLMModel(AeroModel):
     - ``core``: ``"vatistas2"`` (default), ``"scully"`` or ``"rankine"``.
     - ``lev``: ``"off"`` (plain potential-flow UVLM) or ``"polhamus"`` (leading-edge suction analogy). Effect on the
       tethered hovering hawkmoth (``lev_effect_hover``, 40 steps per wingbeat, wingbeats 2–5, current defaults):
-      mean lift +1.0 % (17.88 → 18.06 mN), mean positive power +23 % (74.9 → 91.9 mW): mid-stroke the plate is
+      mean lift +1.2 % (17.83 → 18.05 mN), mean positive power +23 % (74.7 → 92.0 mW): mid-stroke the plate is
       pitched steeply, so the suction turned normal to it is mostly drag.
     - ``body``: ``"isolated"`` (default), ``"coupled"`` or ``"off"`` (see the module documentation).
     - ``body_panels``: (stations along, panels around) of the body mesh.

@@ -496,7 +496,7 @@ impl UvlmSolver {
                 }
             }
         }
-        // (2) crossings
+        // (2) crossings: wake nodes are put back off the wings only with `WingCrossing::PutBack`, off a body always
         let wing_put_back = self.options.wing_crossing == WingCrossing::PutBack;
         let prev = self
             .prev_poses

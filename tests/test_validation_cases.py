@@ -27,9 +27,10 @@ KNOWN_DEVIATIONS = {
     "(standard errors 0.14, 0.22 mN over 21 wingbeats), not monotone, bound 3 x 0.71 mN = 10 % (thrust 5.3 % of "
     "|F|); quick thrust -3.27, -3.37, -3.62 mN (3.5 %). The 1-wingbeat wake lifts 3 % more than the longer ones",
     "convergence_mesh_hover": "in hover the lift rises with spanwise refinement (full 10/20/40: 17.79, 17.94, 18.25"
-    " mN, error bound 5.9 %) while the first wingbeat is converged; one wing alone converges (18.59, 18.93, 18.99 "
-    "mN, Richardson 2.2 %): the interaction of the two wings' wakes; quick chordwise 4/8/16 (17.53, 17.89, 17.99 "
-    "mN) is first order, error at 4 panels 3.3 %, and quick spanwise 5/10/20 is outside the asymptotic range",
+    " mN, error bound 5.9 %) while the first wingbeat is converged; one wing alone converges (18.58, 18.95, 19.01 "
+    "mN, error 2.5 %, convergence_mesh_single_wing): the interaction of the two wings' wakes; quick chordwise "
+    "4/8/16 (17.53, 17.89, 17.99 mN) is first order, error at 4 panels 3.3 %, and quick spanwise 5/10/20 is outside "
+    "the asymptotic range",
     "convergence_mesh_forward": "quick (n_chord 4/8/16: lift error 3.1 % at 4 panels, the thrust's tiny differences "
     "-3.28, -3.27, -3.25 mN do not shrink; n_span 5/10/20 outside the asymptotic range, 21.36, 21.03, 21.32 mN); "
     "full at the defaults: chordwise lift 0.9 %, thrust 0.3 %, spanwise lift 2.8 %, but spanwise thrust 3.1 % of |F| "

@@ -57,10 +57,10 @@ class UVLMModel(AeroModel):
       panels are within 2.8 % in lift at 1 m/s (thrust 3.1 % of |F|), but in hover the lift rises with spanwise
       refinement (17.79, 17.94, 18.25 mN at 10, 20, 40; the same with the wake put back off the wings, and with
       uniform spacing) while the first wingbeat's lift is converged (22.37, 22.22, 22.22 mN). The cause is the
-      interaction of the two wings' wakes: one wing alone (its force doubled) converges, 18.59, 18.93, 18.99 mN
-      (order 2.5, Richardson error 2.2 %) and exactly periodic, while the pair keeps rising (18.53 mN at 80
-      panels; the same with the panels clustered at the tip only: 17.38, 17.80, 18.21 mN at 10/20/40), also with
-      its hinges moved 10 mm further apart (17.84, 18.35, 18.63 mN). Open item of issue 2.
+      interaction of the two wings' wakes: one wing alone (its force doubled) converges, 18.58, 18.95, 19.01 mN
+      (order 2.5, error 2.5 %, ``convergence_mesh_single_wing``) and exactly periodic, while the pair keeps
+      rising (18.53 mN at 80 panels; the same with the panels clustered at the tip only: 17.38, 17.80, 18.21 mN at
+      10/20/40), also with its hinges moved 10 mm further apart (17.84, 18.35, 18.63 mN). Open item of issue 2.
     - ``wake``: ``"free"`` (default) or ``"prescribed"``.
     - ``wing_crossing``: ``"pass-through"`` (default) or ``"put-back"``: what happens to a wake node whose path
       during a step would cross a wing (Rust ``uvlm_core::wake::WingCrossing``). Passing through, the 1 m/s lift

@@ -22,18 +22,19 @@ and 0.3 %, do not shrink, so the observed order is negative, but the bound 3 x t
 1.1 % of |F|), chordwise (0.9 %) and spanwise lift (21.44, 21.65, 21.56 mN: 2.8 %) panels. Not converged: the spanwise
 thrust at 1 m/s (-3.50, -3.73, -3.57 mN: 3.1 % of |F|); the hover lift rises with spanwise panels (17.79, 17.94, 18.25
 mN at 10/20/40: 5.9 %; 18.53 mN at 80) while the first wingbeat converges, and one wing alone (force doubled)
-converges (18.59, 18.93, 18.99 mN, Richardson 2.2 %), so the cause is the interaction of the two wings' wakes (moving
-the hinges 10 mm apart does not remove it: 17.84, 18.35, 18.63 mN); the 1 m/s wake bound (21.44, 20.73, 20.89 mN: the
-longer wakes are chaotic, standard errors 0.14 and 0.22 mN over 21 wingbeats, and not monotone, so the bound is 3 x
-0.71 mN, 10 %). What the wake's crossing rule does (``wing_crossing``): until 2026-12-14 wake nodes that would cross a
-wing were put back a core radius off it; at 1 m/s the lift then crept up with the steps (21.41, 21.67, 21.84 mN, order
-0.52, Richardson 4.1 %), the hover wake bound read as non-monotone (17.77, 17.47, 17.47 mN: 5.1 %), and the spanwise
-hover trend was the same (17.79, 17.95, 18.22 mN). Before that, an offset of 0.05 sqrt(area) (0.02-0.2 mm, shrinking
-with the mesh) gave spanwise hover 17.86, 17.99, 18.57 mN (10.3 %) and steps at 1 m/s 21.91, 21.45, 21.50 mN (6.5 %).
-A larger core does not cure the rest: 0.3 c (with the core put-back) converges steps at 1 m/s (23.20, 23.16, 23.29 mN,
-bound 1.7 %) and brings the other studies within 3.5 %, but lifts 8 % more and the design's UVLM cruise trim then
-fails (its first tethered UVLM run, at the quasi-steady start, diverges); averaging the wake's normal velocity over
-four spanwise points per panel changed nothing (17.78, 17.95, 18.22 mN).
+converges (18.58, 18.95, 19.01 mN, order 2.5, error 2.5 %: ``convergence_mesh_single_wing``), so the cause is the
+interaction of the two wings' wakes (moving the hinges 10 mm apart does not remove it: 17.84, 18.35, 18.63 mN); the 1
+m/s wake bound (21.44, 20.73, 20.89 mN: the longer wakes are chaotic, standard errors 0.14 and 0.22 mN over 21
+wingbeats, and not monotone, so the bound is 3 x 0.71 mN, 10 %). What the wake's crossing rule does
+(``wing_crossing``): until 2026-12-14 wake nodes that would cross a wing were put back a core radius off it; at 1 m/s
+the lift then crept up with the steps (21.41, 21.67, 21.84 mN, order 0.52, Richardson 4.1 %), the hover wake bound
+read as non-monotone (17.77, 17.47, 17.47 mN: 5.1 %), and the spanwise hover trend was the same (17.79, 17.95, 18.22
+mN). Before that, an offset of 0.05 sqrt(area) (0.02-0.2 mm, shrinking with the mesh) gave spanwise hover 17.86,
+17.99, 18.57 mN (10.3 %) and steps at 1 m/s 21.91, 21.45, 21.50 mN (6.5 %). A larger core does not cure the rest: 0.3
+c (with the core put-back) converges steps at 1 m/s (23.20, 23.16, 23.29 mN, bound 1.7 %) and brings the other studies
+within 3.5 %, but lifts 8 % more and the design's UVLM cruise trim then fails (its first tethered UVLM run, at the
+quasi-steady start, diverges); averaging the wake's normal velocity over four spanwise points per panel changed
+nothing (17.78, 17.95, 18.22 mN).
 ``convergence_core_radius`` reports the sensitivity to the wake core; ``lev_effect_hover`` the Polhamus switch's.
 """
 
@@ -198,13 +199,61 @@ class CycleMeans(NamedTuple):
     wingbeats: int
 
 
+def _left_wing_alone(**options: object):
+    """The UVLM model with the left wing alone in the air (its own wake, no right wing, no body); the right wing's
+    loads are the mirror image of the left's across the body's plane of symmetry, so the pair's force is doubled
+    without the two wings seeing each other or each other's wake."""
+    from fwmav import uvlm
+    from fwmav.aero.base import AeroLoads
+    from fwmav.aero.uvlm import UVLMModel
+
+    class LeftWingAlone(UVLMModel):
+        def _make_sim(self, dt: float) -> None:
+            super()._make_sim(dt)  # the pair's configuration, rebuilt with one surface
+            o = self._sim.options()
+            self._sim = uvlm.Simulation(
+                [self._mesh],
+                rho=self.vehicle.air_density,
+                freestream_G=self.wind_G,
+                wake=o["wake"],
+                core=o["core"],
+                core_radius_m=o["core_radius_m"],
+                core_growth=o["core_growth"],
+                eddy_viscosity_coefficient=o.get("eddy_viscosity_coefficient"),
+                wake_max_rows=o["wake_max_rows"],
+                lev=o["lev"],
+                wing_crossing=o["wing_crossing"],
+            )
+
+        def step(self, t, dt, body, wings) -> AeroLoads:
+            if self._sim is None:
+                self._make_sim(dt)
+            w = wings["left"]
+            motion = uvlm.Motion(w.r_hinge_G, w.R_G_w, w.v_hinge_G, w.omega_G)
+            loads = self._sim.step([motion], dt, np.array([w.r_hinge_G]))
+            y_b = body.R_G_b[:, 1]
+            reflect = np.eye(3) - 2.0 * np.outer(y_b, y_b)  # mirror across x_b-z_b; moments are pseudo-vectors
+            f, m, zero = loads.force_G[0], loads.moment_G[0], np.zeros(3)
+            return AeroLoads(
+                {"left": f, "right": reflect @ f, "body": zero}, {"left": m, "right": -reflect @ m, "body": zero}
+            )
+
+    return LeftWingAlone(**{**options, "body": "off"})
+
+
 def hawkmoth_cycle_means(
-    speed: float, steps: int, wingbeats: int, transient: int = TRANSIENT_WINGBEATS, **options: object
+    speed: float,
+    steps: int,
+    wingbeats: int,
+    transient: int = TRANSIENT_WINGBEATS,
+    single_wing: bool = False,
+    **options: object,
 ) -> CycleMeans:
     """Tethered hawkmoth at ``speed`` (m/s along +x_G, stroke plane horizontal) with the UVLM wings: mean lift
     F_z (N), thrust F_x (N), resultant |F̄| (N) and positive mechanical power (W, paper Eq. 12) over wingbeats
     ``transient`` + 1 .. ``wingbeats``, with the standard errors (sample σ/√n) of the lift and thrust means (0 for
-    a one-wingbeat window). ``options`` are :class:`fwmav.aero.uvlm.UVLMModel` options (body off unless given)."""
+    a one-wingbeat window). ``options`` are :class:`fwmav.aero.uvlm.UVLMModel` options (body off unless given).
+    ``single_wing``: the left wing alone, its loads mirrored for the right (:func:`_left_wing_alone`)."""
     from fwmav.simulate import State, simulate
     from fwmav.vehicle import hawkmoth
 
@@ -213,7 +262,10 @@ def hawkmoth_cycle_means(
     v = hawkmoth()
     start = State.from_euler(pitch=v.stroke_plane_angle, v_G=(speed, 0.0, 0.0))
     opts = {"body": "off", **options}
-    h = simulate(v, "uvlm", start, wingbeats=wingbeats, steps_per_wingbeat=steps, mode="tethered", model_options=opts)
+    model, model_options = (_left_wing_alone(**opts), None) if single_wing else ("uvlm", opts)
+    h = simulate(
+        v, model, start, wingbeats=wingbeats, steps_per_wingbeat=steps, mode="tethered", model_options=model_options
+    )
     fw = h["wb_aero_force_total_G"][transient:]
     n = fw.shape[0]
     f = fw.mean(axis=0)
@@ -382,6 +434,26 @@ def _mesh_case(speed: float, quick: bool, name: str) -> list[CaseResult]:
         runs = [hawkmoth_cycle_means(speed, steps, wingbeats, **{key: n}) for n in levels]
         out += _convergence_results(name, key, levels, 0, runs)
     return out
+
+
+@case(
+    "convergence_mesh_single_wing",
+    "one hawkmoth wing alone in hover: order and error of mean lift in spanwise panels (the pair without its partner)",
+)
+def convergence_mesh_single_wing(quick: bool) -> list[CaseResult]:
+    """The spanwise study of ``convergence_mesh_hover`` with the left wing alone in the air (its loads mirrored for
+    the right wing, :func:`_left_wing_alone`): the lattice and its own free wake converge in spanwise panels, so what
+    the pair's study does not resolve is the two wings' wakes acting on each other."""
+    from fwmav.aero.uvlm import UVLMModel
+
+    o = UVLMModel().options
+    steps = DEFAULT_STEPS_PER_WINGBEAT // 2 if quick else DEFAULT_STEPS_PER_WINGBEAT
+    wingbeats = TRANSIENT_WINGBEATS + (WINDOW_WINGBEATS_QUICK if quick else WINDOW_WINGBEATS)
+    # one wing costs a quarter of the pair: quick keeps the default levels (5 spanwise panels lie outside the
+    # asymptotic range) and shortens the steps and the window
+    levels = [o["n_span"], 2 * o["n_span"], 4 * o["n_span"]]
+    runs = [hawkmoth_cycle_means(0.0, steps, wingbeats, single_wing=True, n_span=n) for n in levels]
+    return _convergence_results("convergence_mesh_single_wing", "n_span", levels, 0, runs)
 
 
 @case("convergence_steps_hover", "hawkmoth wing pair in hover: order and error of mean lift/thrust in steps/wingbeat")

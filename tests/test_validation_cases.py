@@ -28,7 +28,9 @@ KNOWN_DEVIATIONS = {
     "|F|); quick thrust -3.27, -3.37, -3.62 mN (3.5 %). The 1-wingbeat wake lifts 3 % more than the longer ones",
     "convergence_mesh_hover": "in hover the lift rises with spanwise refinement (full 10/20/40: 17.79, 17.94, 18.25"
     " mN, error bound 5.9 %) while the first wingbeat is converged; one wing alone converges (18.58, 18.95, 19.01 "
-    "mN, error 2.5 %, convergence_mesh_single_wing): the interaction of the two wings' wakes; quick chordwise "
+    "mN, error 2.5 %, convergence_mesh_single_wing), and so does the pair without the inner quarter of its span "
+    "(12.8 mm root cut-out: 15.77, 15.58, 15.52 mN, 1.8 %): the two wings' root region near the plane of symmetry "
+    "is not resolved; quick chordwise "
     "4/8/16 (17.53, 17.89, 17.99 mN) is first order, error at 4 panels 3.3 %, and quick spanwise 5/10/20 is outside "
     "the asymptotic range",
     "convergence_mesh_forward": "quick (n_chord 4/8/16: lift error 3.1 % at 4 panels, the thrust's tiny differences "

@@ -60,7 +60,11 @@ class UVLMModel(AeroModel):
       interaction of the two wings' wakes: one wing alone (its force doubled) converges, 18.58, 18.95, 19.01 mN
       (order 2.5, error 2.5 %, ``convergence_mesh_single_wing``) and exactly periodic, while the pair keeps
       rising (18.53 mN at 80 panels; the same with the panels clustered at the tip only: 17.38, 17.80, 18.21 mN at
-      10/20/40), also with its hinges moved 10 mm further apart (17.84, 18.35, 18.63 mN). Open item of issue 2.
+      10/20/40), also with its hinges moved 10 mm further apart (17.84, 18.35, 18.63 mN). Without the inner
+      quarter of the span (``root_cutout_m`` = 12.8 mm, the coupled body's automatic cut-out) the pair converges and
+      is exactly periodic: 15.77, 15.58, 15.52 mN (Richardson error 1.8 %; with ``body="coupled"`` 15.77, 15.57,
+      15.51 mN). So what is not resolved is the root region near the plane of symmetry, where the two wings come
+      within 2.5 mm of each other (less than the wake core) and their root wakes meet. Open item of issue 2.
     - ``wake``: ``"free"`` (default) or ``"prescribed"``.
     - ``wing_crossing``: ``"pass-through"`` (default) or ``"put-back"``: what happens to a wake node whose path
       during a step would cross a wing (Rust ``uvlm_core::wake::WingCrossing``). Passing through, the 1 m/s lift

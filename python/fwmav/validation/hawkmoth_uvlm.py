@@ -23,18 +23,20 @@ and 0.3 %, do not shrink, so the observed order is negative, but the bound 3 x t
 thrust at 1 m/s (-3.50, -3.73, -3.57 mN: 3.1 % of |F|); the hover lift rises with spanwise panels (17.79, 17.94, 18.25
 mN at 10/20/40: 5.9 %; 18.53 mN at 80) while the first wingbeat converges, and one wing alone (force doubled)
 converges (18.58, 18.95, 19.01 mN, order 2.5, error 2.5 %: ``convergence_mesh_single_wing``), so the cause is the
-interaction of the two wings' wakes (moving the hinges 10 mm apart does not remove it: 17.84, 18.35, 18.63 mN); the 1
-m/s wake bound (21.44, 20.73, 20.89 mN: the longer wakes are chaotic, standard errors 0.14 and 0.22 mN over 21
-wingbeats, and not monotone, so the bound is 3 x 0.71 mN, 10 %). What the wake's crossing rule does
-(``wing_crossing``): until 2026-12-14 wake nodes that would cross a wing were put back a core radius off it; at 1 m/s
-the lift then crept up with the steps (21.41, 21.67, 21.84 mN, order 0.52, Richardson 4.1 %), the hover wake bound
-read as non-monotone (17.77, 17.47, 17.47 mN: 5.1 %), and the spanwise hover trend was the same (17.79, 17.95, 18.22
-mN). Before that, an offset of 0.05 sqrt(area) (0.02-0.2 mm, shrinking with the mesh) gave spanwise hover 17.86,
-17.99, 18.57 mN (10.3 %) and steps at 1 m/s 21.91, 21.45, 21.50 mN (6.5 %). A larger core does not cure the rest: 0.3
-c (with the core put-back) converges steps at 1 m/s (23.20, 23.16, 23.29 mN, bound 1.7 %) and brings the other studies
-within 3.5 %, but lifts 8 % more and the design's UVLM cruise trim then fails (its first tethered UVLM run, at the
-quasi-steady start, diverges); averaging the wake's normal velocity over four spanwise points per panel changed
-nothing (17.78, 17.95, 18.22 mN).
+interaction of the two wings' wakes (moving the hinges 10 mm apart does not remove it: 17.84, 18.35, 18.63 mN; leaving
+out the inner quarter of the span, the coupled body's 12.8 mm root cut-out, does: 15.77, 15.58, 15.52 mN, Richardson
+1.8 %, exactly periodic, so the unresolved part is the root region near the plane of symmetry, where the two wings
+come within 2.5 mm of each other); the 1 m/s wake bound (21.44, 20.73, 20.89 mN: the longer wakes are chaotic,
+standard errors 0.14 and 0.22 mN over 21 wingbeats, and not monotone, so the bound is 3 x 0.71 mN, 10 %). What the
+wake's crossing rule does (``wing_crossing``): until 2026-12-14 wake nodes that would cross a wing were put back a
+core radius off it; at 1 m/s the lift then crept up with the steps (21.41, 21.67, 21.84 mN, order 0.52, Richardson 4.1
+%), the hover wake bound read as non-monotone (17.77, 17.47, 17.47 mN: 5.1 %), and the spanwise hover trend was the
+same (17.79, 17.95, 18.22 mN). Before that, an offset of 0.05 sqrt(area) (0.02-0.2 mm, shrinking with the mesh) gave
+spanwise hover 17.86, 17.99, 18.57 mN (10.3 %) and steps at 1 m/s 21.91, 21.45, 21.50 mN (6.5 %). A larger core does
+not cure the rest: 0.3 c (with the core put-back) converges steps at 1 m/s (23.20, 23.16, 23.29 mN, bound 1.7 %) and
+brings the other studies within 3.5 %, but lifts 8 % more and the design's UVLM cruise trim then fails (its first
+tethered UVLM run, at the quasi-steady start, diverges); averaging the wake's normal velocity over four spanwise
+points per panel changed nothing (17.78, 17.95, 18.22 mN).
 ``convergence_core_radius`` reports the sensitivity to the wake core; ``lev_effect_hover`` the Polhamus switch's.
 """
 

@@ -45,8 +45,8 @@ pub struct SolverOptions {
     /// stroke, and a vortex passing a collocation point at the core distance induces ~Γ/(2π r_c); at 40 steps per
     /// wingbeat a 5 % core blew up after ~3 wingbeats, 10 % grew 10× by wingbeat 10, 15 % stayed bounded with 29 %
     /// beat-to-beat scatter, 20 % with 14 %; the mean vertical force moved 2 % between 15 and 20 % (measured with
-    /// the wake put back off the wings, [`WingCrossing::PutBack`]; passing through, 20 % scatters by 6.1 %). Linear cases
-    /// (Wagner, Theodorsen, steady lift) are insensitive to it.
+    /// the wake put back off the wings, [`WingCrossing::PutBack`]; passing through, 20 % scatters by 6.1 %). Linear
+    /// cases (Wagner, Theodorsen, steady lift) are insensitive to it.
     pub core_radius_m: f64,
     /// Growth of the wake core radius with age. Default Lamb–Oseen/Squire with δ = 1 (laminar diffusion).
     pub core_growth: CoreGrowth,
@@ -508,7 +508,7 @@ impl UvlmSolver {
                     let Some(old) = &line.nodes_prev else { continue };
                     for (x, xo) in line.nodes.iter_mut().zip(old) {
                         let mut first: Option<(f64, Vec3)> = None;
-                        for s in (0..ns).filter(|_| wing_put_back) {
+                        for s in 0..if wing_put_back { ns } else { 0 } {
                             if let Some((t, fixed)) = wake::uncross(
                                 &self.surfaces[s],
                                 &self.bboxes[s],

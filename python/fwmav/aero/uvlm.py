@@ -221,13 +221,18 @@ class UVLMModel(AeroModel):
             self._body_solver = uvlm.BodySolver(self._body_mesh, rho=vehicle.air_density, freestream_g=self.wind_G)
 
     def _make_sim(self, dt: float) -> None:
+        self._sim = self._simulation(dt, [self._mesh, self._mesh])
+
+    def _simulation(self, dt: float, meshes: list[Any]) -> Any:
+        """A Rust simulation of the lattices ``meshes`` with this model's options, its wake bound set from the
+        step ``dt`` (s) and the vehicle's flapping frequency."""
         from fwmav import uvlm
 
         o = self.options
         f = self.vehicle.kinematics.frequency
         steps_per_wingbeat = max(1, round(1.0 / (f * dt)))
-        self._sim = uvlm.Simulation(
-            [self._mesh, self._mesh],
+        return uvlm.Simulation(
+            meshes,
             rho=self.vehicle.air_density,
             freestream_G=self.wind_G,
             wake=o["wake"],

@@ -211,21 +211,7 @@ def _left_wing_alone(**options: object):
 
     class LeftWingAlone(UVLMModel):
         def _make_sim(self, dt: float) -> None:
-            super()._make_sim(dt)  # the pair's configuration, rebuilt with one surface
-            o = self._sim.options()
-            self._sim = uvlm.Simulation(
-                [self._mesh],
-                rho=self.vehicle.air_density,
-                freestream_G=self.wind_G,
-                wake=o["wake"],
-                core=o["core"],
-                core_radius_m=o["core_radius_m"],
-                core_growth=o["core_growth"],
-                eddy_viscosity_coefficient=o.get("eddy_viscosity_coefficient"),
-                wake_max_rows=o["wake_max_rows"],
-                lev=o["lev"],
-                wing_crossing=o["wing_crossing"],
-            )
+            self._sim = self._simulation(dt, [self._mesh])
 
         def step(self, t, dt, body, wings) -> AeroLoads:
             if self._sim is None:

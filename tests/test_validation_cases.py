@@ -18,7 +18,8 @@ KNOWN_DEVIATIONS = {
     " 17.87 mN) puts the error at 40 steps at 1.6 %",
     "convergence_steps_forward": "quick (10/20/40: lift 20.64, 21.03, 21.44 mN, differences not shrinking: 6.1 %); "
     "full 40/80/160 (wake passing through the wings): 21.44, 21.48, 21.55 mN, error bound 1.0 % (thrust 1.1 %), but "
-    "the differences (0.2, 0.3 %) grow, so the observed order is negative (with the wake put back a core radius off "
+    "the differences (0.2, 0.3 %; 21.66 mN at 320 steps, 0.5 %) grow, so the observed order is negative "
+    "(with the wake put back a core radius off "
     "the wings: 21.41, 21.67, 21.84 mN, order 0.52, Richardson 4.1 %)",
     "convergence_wake_hover": "quick (20 steps) 17.88, 17.68, 17.18 mN at 1/2/4 wingbeats: the longer wakes are "
     "chaotic and not monotone, 8.6 %; the full study (40 steps, 21 wingbeats) converges: 17.77, 17.46, 17.39 mN, "
@@ -36,7 +37,7 @@ KNOWN_DEVIATIONS = {
     "convergence_mesh_forward": "quick (n_chord 4/8/16: lift error 3.1 % at 4 panels, the thrust's tiny differences "
     "-3.28, -3.27, -3.25 mN do not shrink; n_span 5/10/20 outside the asymptotic range, 21.36, 21.03, 21.32 mN); "
     "full at the defaults: chordwise lift 0.9 %, thrust 0.3 %, spanwise lift 2.8 %, but spanwise thrust 3.1 % of |F| "
-    "(-3.50, -3.73, -3.57 mN)",
+    "(-3.50, -3.73, -3.57 mN), while one wing alone converges there (convergence_mesh_single_wing_forward)",
 }
 
 

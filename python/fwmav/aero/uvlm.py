@@ -64,7 +64,9 @@ class UVLMModel(AeroModel):
       quarter of the span (``root_cutout_m`` = 12.8 mm, the coupled body's automatic cut-out) the pair converges and
       is exactly periodic: 15.77, 15.58, 15.52 mN (Richardson error 1.8 %; with ``body="coupled"`` 15.77, 15.57,
       15.51 mN). So what is not resolved is the root region near the plane of symmetry, where the two wings come
-      within 2.5 mm of each other (less than the wake core) and their root wakes meet. Open item of issue 2.
+      within 2.5 mm of each other (less than the wake core) and their root wakes meet: a wing's lift converges in
+      its partner's spanwise mesh and moves little with its own, but two wings refined together keep rising (18.46
+      mN at 80 panels, settled; the table is in :mod:`fwmav.validation.hawkmoth_uvlm`). Open item of issue 2.
     - ``wake``: ``"free"`` (default) or ``"prescribed"``.
     - ``wing_crossing``: ``"pass-through"`` (default) or ``"put-back"``: what happens to a wake node whose path
       during a step would cross a wing (Rust ``uvlm_core::wake::WingCrossing``). Passing through, the 1 m/s lift
@@ -80,7 +82,11 @@ class UVLMModel(AeroModel):
       for 1, 2, 4 wingbeats (Richardson error 2.4 %); at 1 m/s 21.44, 20.73, 20.89 mN: the 1-wingbeat wake lifts
       3 % more than the longer ones, whose chaotic means (standard errors 0.14, 0.22 mN over 21 wingbeats) do not
       converge monotonically, so the bound is 3 x the largest difference, 10 % (``convergence_wake_*``, 2026-12-14;
-      with the wake put back, 21.41, 20.95, 20.85 mN, 2.8 % in one run and 5.4 % in another). The longer bounds
+      with the wake put back, 21.41, 20.95, 20.85 mN, 2.8 % in one run and 5.4 % in another). The 3 % is not
+      the far wake's: continuing the dropped rows' mean circulation as semi-infinite trailing legs behind the
+      oldest row (a diagnostic build, 2026-12-14) moved the 1 m/s lift by 0.1 % (21.46 mN); it is the wing meeting
+      the previous wingbeat's wake, which the 1-wingbeat bound leaves out (and which freezing the rows older than
+      one wingbeat on their last velocity made chaotic: 19.1-24.6 mN per wingbeat). The longer bounds
       buy that accuracy with the scatter above and 2-4 x the step cost.
     - ``core_radius_chords``: initial vortex-core radius of the wake as a fraction of the mean chord (default 0.20:
       smaller cores let the hover wake blow up, 0.05 within ~3 wingbeats). The core grows with wake age by

@@ -18,25 +18,35 @@ What they show at the defaults (8 x 10 panels, 40 steps, 1-wingbeat wake, wake n
 measured 2026-12-14, means over wingbeats 4-8): in hover the lift converges in steps (17.79, 17.81, 17.87 mN at
 40/80/160: error bound 1.6 %), chordwise panels (17.79, 17.90, 17.95 mN at 8/16/32: 1.6 %) and wake bound (17.77,
 17.46, 17.39 mN at 1/2/4 wingbeats: Richardson 2.4 %); at 1 m/s in steps (21.44, 21.48, 21.55 mN: the differences, 0.2
-and 0.3 %, do not shrink, so the observed order is negative, but the bound 3 x the largest difference is 1.0 %; thrust
-1.1 % of |F|), chordwise (0.9 %) and spanwise lift (21.44, 21.65, 21.56 mN: 2.8 %) panels. Not converged: the spanwise
-thrust at 1 m/s (-3.50, -3.73, -3.57 mN: 3.1 % of |F|); the hover lift rises with spanwise panels (17.79, 17.94, 18.25
-mN at 10/20/40: 5.9 %; 18.53 mN at 80) while the first wingbeat converges, and one wing alone (force doubled)
-converges (18.58, 18.95, 19.01 mN, order 2.5, error 2.5 %: ``convergence_mesh_single_wing``), so the cause is the
-interaction of the two wings' wakes (moving the hinges 10 mm apart does not remove it: 17.84, 18.35, 18.63 mN; leaving
-out the inner quarter of the span, the coupled body's 12.8 mm root cut-out, does: 15.77, 15.58, 15.52 mN, Richardson
-1.8 %, exactly periodic, so the unresolved part is the root region near the plane of symmetry, where the two wings
-come within 2.5 mm of each other); the 1 m/s wake bound (21.44, 20.73, 20.89 mN: the longer wakes are chaotic,
-standard errors 0.14 and 0.22 mN over 21 wingbeats, and not monotone, so the bound is 3 x 0.71 mN, 10 %). What the
-wake's crossing rule does (``wing_crossing``): until 2026-12-14 wake nodes that would cross a wing were put back a
-core radius off it; at 1 m/s the lift then crept up with the steps (21.41, 21.67, 21.84 mN, order 0.52, Richardson 4.1
-%), the hover wake bound read as non-monotone (17.77, 17.47, 17.47 mN: 5.1 %), and the spanwise hover trend was the
-same (17.79, 17.95, 18.22 mN). Before that, an offset of 0.05 sqrt(area) (0.02-0.2 mm, shrinking with the mesh) gave
-spanwise hover 17.86, 17.99, 18.57 mN (10.3 %) and steps at 1 m/s 21.91, 21.45, 21.50 mN (6.5 %). A larger core does
-not cure the rest: 0.3 c (with the core put-back) converges steps at 1 m/s (23.20, 23.16, 23.29 mN, bound 1.7 %) and
-brings the other studies within 3.5 %, but lifts 8 % more and the design's UVLM cruise trim then fails (its first
-tethered UVLM run, at the quasi-steady start, diverges); averaging the wake's normal velocity over four spanwise
-points per panel changed nothing (17.78, 17.95, 18.22 mN).
+and 0.3 %, do not shrink, and 320 steps give 21.66 mN, another 0.5 %, with the same at a fifth of the newest wake
+panel's minimum length, so that guard is not the cause, so the observed order is negative, but the bound 3 x the
+largest difference is 1.0 %; thrust 1.1 % of |F|), chordwise (0.9 %) and spanwise lift (21.44, 21.65, 21.56 mN: 2.8 %)
+panels. Not converged: the spanwise thrust at 1 m/s (-3.50, -3.73, -3.57 mN: 3.1 % of |F|; one wing alone converges
+there, -3.65, -3.86, -3.98 mN, error 2.3 %, lift 1.6 %: ``convergence_mesh_single_wing_forward``); the hover lift
+rises with spanwise panels (17.79, 17.94, 18.25 mN at 10/20/40: 5.9 %; 18.53 mN at 80) while the first wingbeat
+converges, and one wing alone (force doubled) converges (18.58, 18.95, 19.01 mN, order 2.5, error 2.5 %:
+``convergence_mesh_single_wing``), so the cause is the interaction of the two wings' wakes (moving the hinges 10 mm
+apart does not remove it: 17.84, 18.35, 18.63 mN; leaving out the inner quarter of the span, the coupled body's 12.8
+mm root cut-out, does: 15.77, 15.58, 15.52 mN, Richardson 1.8 %, exactly periodic, so the unresolved part is the root
+region near the plane of symmetry, where the two wings come within 2.5 mm of each other; settled over wingbeats 9-20
+the pair gives 17.76, 17.93, 18.21, 18.46 mN at 10/20/40/80 panels and the wing alone 18.58, 18.94, 19.01, 19.06 mN. A
+pair with different meshes on its two wings (per-wing lift, settled, self x partner panels, 2026-12-14) shows which
+resolution matters: a 10-panel wing lifts 8.88, 9.03, 9.08, 9.10 mN with a 10-, 20-, 40-, 80-panel partner, converging
+in the partner's mesh, while its own mesh moves it little (8.88, 8.94, 8.94, 9.01 mN for 10/20/40/80 panels against a
+10-panel partner), yet two 80-panel wings lift 9.23 mN each, more than either mixed pair: the lift depends on the two
+wings being refined together, which is where their root wakes meet, at the plane of symmetry (the wake lines shed near
+the roots drift to within 0.05 mm of that plane and lie there beside their mirror images, without crossing it)); the 1
+m/s wake bound (21.44, 20.73, 20.89 mN: the longer wakes are chaotic, standard errors 0.14 and 0.22 mN over 21
+wingbeats, and not monotone, so the bound is 3 x 0.71 mN, 10 %). What the wake's crossing rule does
+(``wing_crossing``): until 2026-12-14 wake nodes that would cross a wing were put back a core radius off it; at 1 m/s
+the lift then crept up with the steps (21.41, 21.67, 21.84 mN, order 0.52, Richardson 4.1 %), the hover wake bound
+read as non-monotone (17.77, 17.47, 17.47 mN: 5.1 %), and the spanwise hover trend was the same (17.79, 17.95, 18.22
+mN). Before that, an offset of 0.05 sqrt(area) (0.02-0.2 mm, shrinking with the mesh) gave spanwise hover 17.86,
+17.99, 18.57 mN (10.3 %) and steps at 1 m/s 21.91, 21.45, 21.50 mN (6.5 %). A larger core does not cure the rest: 0.3
+c (with the core put-back) converges steps at 1 m/s (23.20, 23.16, 23.29 mN, bound 1.7 %) and brings the other studies
+within 3.5 %, but lifts 8 % more and the design's UVLM cruise trim then fails (its first tethered UVLM run, at the
+quasi-steady start, diverges); averaging the wake's normal velocity over four spanwise points per panel changed
+nothing (17.78, 17.95, 18.22 mN).
 ``convergence_core_radius`` reports the sensitivity to the wake core; ``lev_effect_hover`` the Polhamus switch's.
 """
 
@@ -424,24 +434,42 @@ def _mesh_case(speed: float, quick: bool, name: str) -> list[CaseResult]:
     return out
 
 
+def _single_wing_mesh_case(speed: float, quick: bool, name: str, quick_steps: int) -> list[CaseResult]:
+    """The spanwise study of ``convergence_mesh_*`` at ``speed`` (m/s) with the left wing alone in the air (its loads
+    mirrored for the right wing, :func:`_left_wing_alone`); ``quick_steps`` steps per wingbeat in quick mode."""
+    from fwmav.aero.uvlm import UVLMModel
+
+    o = UVLMModel().options
+    steps = quick_steps if quick else DEFAULT_STEPS_PER_WINGBEAT
+    wingbeats = TRANSIENT_WINGBEATS + (WINDOW_WINGBEATS_QUICK if quick else WINDOW_WINGBEATS)
+    # one wing costs a quarter of the pair: quick keeps the default levels (5 spanwise panels lie outside the
+    # asymptotic range) and shortens the steps and the window
+    levels = [o["n_span"], 2 * o["n_span"], 4 * o["n_span"]]
+    runs = [hawkmoth_cycle_means(speed, steps, wingbeats, single_wing=True, n_span=n) for n in levels]
+    return _convergence_results(name, "n_span", levels, 0, runs)
+
+
 @case(
     "convergence_mesh_single_wing",
     "one hawkmoth wing alone in hover: order and error of mean lift in spanwise panels (the pair without its partner)",
 )
 def convergence_mesh_single_wing(quick: bool) -> list[CaseResult]:
-    """The spanwise study of ``convergence_mesh_hover`` with the left wing alone in the air (its loads mirrored for
-    the right wing, :func:`_left_wing_alone`): the lattice and its own free wake converge in spanwise panels, so what
-    the pair's study does not resolve is the two wings' wakes acting on each other."""
-    from fwmav.aero.uvlm import UVLMModel
+    """The lattice and its own free wake converge in spanwise panels in hover, so what the pair's study does not
+    resolve is the two wings' wakes acting on each other."""
+    return _single_wing_mesh_case(0.0, quick, "convergence_mesh_single_wing", DEFAULT_STEPS_PER_WINGBEAT // 2)
 
-    o = UVLMModel().options
-    steps = DEFAULT_STEPS_PER_WINGBEAT // 2 if quick else DEFAULT_STEPS_PER_WINGBEAT
-    wingbeats = TRANSIENT_WINGBEATS + (WINDOW_WINGBEATS_QUICK if quick else WINDOW_WINGBEATS)
-    # one wing costs a quarter of the pair: quick keeps the default levels (5 spanwise panels lie outside the
-    # asymptotic range) and shortens the steps and the window
-    levels = [o["n_span"], 2 * o["n_span"], 4 * o["n_span"]]
-    runs = [hawkmoth_cycle_means(0.0, steps, wingbeats, single_wing=True, n_span=n) for n in levels]
-    return _convergence_results("convergence_mesh_single_wing", "n_span", levels, 0, runs)
+
+@case(
+    "convergence_mesh_single_wing_forward",
+    "one hawkmoth wing alone at 1 m/s: order and error of mean lift/thrust in spanwise panels (no partner)",
+)
+def convergence_mesh_single_wing_forward(quick: bool) -> list[CaseResult]:
+    """The same at 1 m/s, where the pair's spanwise thrust is not converged (-3.50, -3.73, -3.57 mN at 10/20/40) and
+    the wing alone is (-3.65, -3.86, -3.98 mN, order 0.8; lift 21.04, 21.15, 21.12 mN, 2026-12-14). Quick mode keeps
+    the default steps per wingbeat and shortens the window: at half of them (20) the forward lift is outside the
+    asymptotic range in the time step (20.55, 20.70, 20.54 mN at 10/20/40 panels, 3 % below the 40-step values) and
+    its spanwise differences do not shrink."""
+    return _single_wing_mesh_case(1.0, quick, "convergence_mesh_single_wing_forward", DEFAULT_STEPS_PER_WINGBEAT)
 
 
 @case("convergence_steps_hover", "hawkmoth wing pair in hover: order and error of mean lift/thrust in steps/wingbeat")

@@ -9,7 +9,8 @@ CASES = validation.all_cases()
 #: Cases that fail a criterion of their issue for a documented physical reason. Strict: the day one of them passes,
 #: this test fails and the entry must go.
 KNOWN_DEVIATIONS = {
-    "lift_slope_ar6": "the converged lattice (4.393/rad, first order in spanwise panels, 4.4101 at 64; the independent "
+    "lift_slope_ar6": "the converged lattice (4.393/rad, first order in spanwise panels, 4.4101 at 64; the same "
+    "limit, 4.3922, from uniform, cosine and half-cosine spanwise spacings at 4 x 16..128; the independent "
     "8x40 code to 0.2 %) lies 3.0 % below Helmbold's approximate formula, the issue asks for 2.5 %; the same lattice "
     "reproduces the exact circular wing (Kinner 1.790) to 0.1 % (lift_slope_circular), where Helmbold is 2.2 % high, "
     "and lies 3.6/3.8/3.0/2.3 % below Helmbold at AR 2/4/6/8: the formula's error, not the lattice's",

@@ -1,7 +1,8 @@
 """Validation of the unsteady vortex-lattice core against lifting-surface theory and symmetry.
 
 - ``lift_slope_ar6``, ``lift_slope_ar8``: steady lift slope of an elliptic flat wing pair, converging with mesh
-  refinement (observed order, Richardson extrapolation), against Helmbold's formula and below lifting line.
+  refinement (observed order, Richardson extrapolation), to the same limit with uniform spanwise spacing, against
+  Helmbold's formula and below lifting line.
 - ``lift_slope_circular``: the same for the circular wing against Kinner's exact lifting-surface solution.
 - ``symmetry_pair``: a left wing and its mirror image flapping together give zero side force, rolling and yawing
   moment (to round-off with a prescribed wake; below 1e-6 of the lift with a free wake).
@@ -106,15 +107,35 @@ def richardson(values: list[float], ratio: float = 2.0) -> tuple[float, float]:
     return p, a3 + (a3 - a2) / (ratio**p - 1.0)
 
 
+#: Agreement required between the Richardson limits of two spanwise spacings (relative): their difference is of the
+#: order of the extrapolations' own residual error, a fraction of the finest mesh's 0.3-0.8 % distance from its limit.
+SPACING_LIMIT_TOLERANCE = 0.005
+
+
 def _lift_slope_case(aspect_ratio: float, quick: bool) -> list[CaseResult]:
     name = f"lift_slope_ar{aspect_ratio:g}"
     meshes = [(1, 4), (2, 8), (4, 16)] if quick else [(2, 8), (4, 16), (8, 32)]
     values = [steady_lift_slope(aspect_ratio, nc, ns) for nc, ns in meshes]
     extrapolated, rows = _mesh_study_rows(name, meshes, values, quick)
+    # The same study with uniform spanwise spacing: another discretisation of the same lifting-surface equation,
+    # whose Richardson limit must be the same continuum value (a tip or spacing artefact would separate the two)
+    _, extrapolated_uniform = richardson(
+        [steady_lift_slope(aspect_ratio, nc, ns, span_spacing="uniform") for nc, ns in meshes]
+    )
     helmbold = 2 * math.pi * aspect_ratio / (2 + math.sqrt(aspect_ratio**2 + 4))
     lifting_line = 2 * math.pi / (1 + 2 / aspect_ratio)
     return [
         rows[0],
+        CaseResult(
+            name,
+            "Richardson limit with uniform spanwise spacing vs half-cosine (1/rad)",
+            extrapolated,
+            extrapolated_uniform,
+            SPACING_LIMIT_TOLERANCE,
+            "relative",
+            "two spanwise spacings converge to the same continuum lift slope (measured 2026-12-14: within 0.02 % at "
+            "AR 6 and 8; at 4 x 16..128 panels the limits are 4.3922/rad for uniform, cosine and half-cosine)",
+        ),
         CaseResult(
             name,
             "Richardson-extrapolated lift slope vs Helmbold (1/rad)",

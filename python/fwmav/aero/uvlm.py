@@ -28,6 +28,15 @@ Time stepping: the loop calls :meth:`UVLMModel.step` once per step at t_n with `
 solver computes the loads at t_n and then sheds and convects the wake over ``dt`` to the next step. With the fixed
 step of the loop the two agree; when the flapping frequency changes, the wake is convected with the previous
 step's length for one step (a relative timing error of the order of the frequency change per wingbeat).
+
+How fine a step: the tethered hawkmoth's cycle means at 40 steps per wingbeat (what ``fwmav validate
+convergence_steps_*`` checks) lie within a few tenths of a per cent of those at 80 and 160 (8 x 10 panels,
+wingbeats 4-8, 2026-12-14): lift 17.79, 17.81, 17.87 mN and positive power 74.59, 74.51, 74.58 mW in hover; at
+1 m/s lift 21.44, 21.48, 21.55 mN and power 76.95, 76.40, 76.26 mW (Richardson 1.0 % at 40). The instantaneous
+loads converge more slowly: compared at the same instants of a settled 1 m/s wingbeat, the left wing's lift at 40,
+80 and 160 steps differs by an RMS of 1.38 and then 0.86 mN (10 % and 6 % of its RMS value of 13.6 mN; order 0.7,
+the wing alone 1.05), with errors of either sign that cancel in the mean. Time histories (``fwmav simulate``
+plots, VTK output) want finer steps than cycle means do.
 """
 
 from __future__ import annotations

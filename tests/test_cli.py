@@ -45,3 +45,30 @@ def test_validate_plots_draws_the_convergence_studies(tmp_path) -> None:
     assert len(s["levels"]) == len(s["values"]) == 3 and s["extrapolated"] is not None
     pngs = list(out.glob("*.png"))
     assert len(pngs) == 1 and pngs[0].stat().st_size > 1000
+
+
+def test_validate_interrupted_reports_the_finished_cases(monkeypatch, capsys) -> None:
+    # Ctrl-C during the second case of a long run: the first case's rows still come out as JSON, exit code 130
+    import argparse
+
+    from fwmav import validation
+    from fwmav.commands import validate
+
+    real_run = validation.run
+    calls: list[str] = []
+
+    def run_then_interrupt(case, quick=False):
+        calls.append(case.name)
+        if len(calls) > 1:
+            raise KeyboardInterrupt
+        return real_run(case, quick=quick)
+
+    monkeypatch.setattr(validation, "run", run_then_interrupt)
+    args = argparse.Namespace(cases=["symmetry_pair", "wagner"], quick=True, json=True, list=False, plots=None)
+    code = validate.run(args)
+    out = capsys.readouterr()
+    rows = json.loads(out.out)
+    assert code == validate.INTERRUPTED_EXIT_CODE
+    assert calls == ["symmetry_pair", "wagner_impulsive_start"]
+    assert rows and {r["case"] for r in rows} == {"symmetry_pair"}
+    assert "[1/2] symmetry_pair" in out.err and "interrupted during wagner_impulsive_start" in out.err

@@ -11,6 +11,10 @@ if TYPE_CHECKING:
     from fwmav.validation import CaseResult
 
 
+#: Exit code after Ctrl-C (128 + SIGINT, the shell's convention), after the finished cases have been reported.
+INTERRUPTED_EXIT_CODE = 130
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "validate",
@@ -42,8 +46,14 @@ def run(args: argparse.Namespace) -> int:
     all_passed = True
     if not args.json:
         print(f"{'case':34s} {'quantity':52s} {'reference':>12s} {'computed':>12s} {'error':>10s} {'tol':>9s}  ok")
-    for c in cases:
-        r = validation.run(c, quick=args.quick)
+    interrupted_at: str | None = None
+    for k, c in enumerate(cases):
+        try:
+            r = validation.run(c, quick=args.quick)
+        except KeyboardInterrupt:
+            # a long full run stopped by the user keeps every finished case: the rows so far are reported below
+            interrupted_at = c.name
+            break
         all_passed &= r.passed
         if r.failure:
             rows.append(
@@ -71,7 +81,13 @@ def run(args: argparse.Namespace) -> int:
                     f"{res.case:34s} {res.quantity[:52]:52s} {res.reference:12.5g} {res.computed:12.5g} "
                     f"{res.error:10.3g} {res.tolerance:9.3g}  {mark}"
                 )
-        if not args.json:
+        if args.json:  # progress on stderr, the JSON stays on stdout
+            n_ok = sum(1 for res in r.results if res.passed)
+            print(
+                f"[{k + 1}/{len(cases)}] {c.name}: {n_ok}/{len(r.results)} rows pass ({r.seconds:.1f} s)",
+                file=sys.stderr,
+            )
+        else:
             print(f"{'':34s} ({r.seconds:.1f} s)", file=sys.stderr)
     if plotted:
         print(f"{len(plotted)} convergence plots in {args.plots}", file=sys.stderr)
@@ -80,6 +96,14 @@ def run(args: argparse.Namespace) -> int:
     else:
         n_fail = sum(1 for row in rows if not row["passed"])
         print(f"{len(rows) - n_fail} passed, {n_fail} failed")
+    if interrupted_at is not None:
+        done = len({row["case"] for row in rows})
+        print(
+            f"interrupted during {interrupted_at}: the results above are those of the {done} of {len(cases)} "
+            "cases that finished",
+            file=sys.stderr,
+        )
+        return INTERRUPTED_EXIT_CODE
     return 0 if all_passed else 1
 
 

@@ -95,8 +95,8 @@ class UVLMModel(AeroModel):
       the far wake's: continuing the dropped rows' mean circulation as semi-infinite trailing legs behind the
       oldest row (a diagnostic build, 2026-12-14) moved the 1 m/s lift by 0.1 % (21.46 mN); it is the wing meeting
       the previous wingbeat's wake, which the 1-wingbeat bound leaves out (and which freezing the rows older than
-      one wingbeat on their last velocity made chaotic: 19.1-24.6 mN per wingbeat). The longer bounds
-      buy that accuracy with the scatter above and 2-4 x the step cost.
+      one wingbeat on their last velocity made chaotic: 16.7-24.6 mN per wingbeat with a 2-wingbeat bound). The
+      longer bounds buy that accuracy with the scatter above and 2-4 x the step cost.
     - ``core_radius_chords``: initial vortex-core radius of the wake as a fraction of the mean chord (default 0.20:
       smaller cores let the hover wake blow up, 0.05 within ~3 wingbeats). The core grows with wake age by
       Lamb–Oseen/Squire diffusion r_c² = r_c0² + 4 α_L δ ν τ (``core_growth``, ``eddy_viscosity_coefficient`` δ).

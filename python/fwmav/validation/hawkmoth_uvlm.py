@@ -37,21 +37,26 @@ in the partner's mesh, while its own mesh moves it little (8.88, 8.94, 8.94, 9.0
 wings being refined together, which is where their root wakes meet, at the plane of symmetry (the wake lines shed near
 the roots drift to within 0.05 mm of that plane and lie there beside their mirror images, without crossing it; keeping
 the wake out of the body's spheroid in a diagnostic build, without its panels, makes it worse: 17.89, 18.02, 18.40 mN.
-Step by step over a settled wingbeat, the pair's deficit against the wing alone (per wing, 10/20/40/80 panels: -0.40,
--0.51, -0.40, -0.27 mN) splits into a lift spike just after each stroke reversal, when the two roots' trailing edges
-come within 2.4 mm, whose share converges (+0.28, +0.36, +0.33, +0.34 mN), and the partner's downwash over the rest of
-the stroke, which does not (-0.68, -0.87, -0.73, -0.61 mN; 80 panels over wingbeats 1-8, not yet settled))); the 1 m/s
-wake bound (21.44, 20.73, 20.89 mN: the longer wakes are chaotic, standard errors 0.14 and 0.22 mN over 21 wingbeats,
-and not monotone, so the bound is 3 x 0.71 mN, 10 %). What the wake's crossing rule does (``wing_crossing``): until
-2026-12-14 wake nodes that would cross a wing were put back a core radius off it; at 1 m/s the lift then crept up with
-the steps (21.41, 21.67, 21.84 mN, order 0.52, Richardson 4.1 %), the hover wake bound read as non-monotone (17.77,
-17.47, 17.47 mN: 5.1 %), and the spanwise hover trend was the same (17.79, 17.95, 18.22 mN). Before that, an offset of
-0.05 sqrt(area) (0.02-0.2 mm, shrinking with the mesh) gave spanwise hover 17.86, 17.99, 18.57 mN (10.3 %) and steps
-at 1 m/s 21.91, 21.45, 21.50 mN (6.5 %). A larger core does not cure the rest: 0.3 c (with the core put-back)
-converges steps at 1 m/s (23.20, 23.16, 23.29 mN, bound 1.7 %) and brings the other studies within 3.5 %, but lifts 8
-% more and the design's UVLM cruise trim then fails (its first tethered UVLM run, at the quasi-steady start,
-diverges); averaging the wake's normal velocity over four spanwise points per panel changed nothing (17.78, 17.95,
-18.22 mN).
+The wing alone with its wake kept on its own side of the plane (nodes reflected back, a diagnostic build) converges
+(18.98, 19.43, 19.54 mN, order 2), so the confinement alone is not it: the partner's vorticity is, and its wake is
+enough: the wing alone with the mirror image of its own wake added (no partner lattice, diagnostic build) gives 17.25,
+17.65, 17.98 mN (differences 0.40, 0.33 mN, not converging); the image wake takes 1.33, 1.29, 1.03 mN off the wing
+alone's lift (it acts less as the roots are refined, where the wake lines that reach the plane meet their images), and
+the partner's lattice adds 0.51, 0.28, 0.23 mN. Step by step over a settled wingbeat, the pair's deficit against the
+wing alone (per wing, 10/20/40/80 panels: -0.40, -0.51, -0.40, -0.27 mN) splits into a lift spike just after each
+stroke reversal, when the two roots' trailing edges come within 2.4 mm, whose share converges (+0.28, +0.36, +0.33,
++0.34 mN), and the partner's downwash over the rest of the stroke, which does not (-0.68, -0.87, -0.73, -0.61 mN; 80
+panels over wingbeats 1-8, not yet settled))); the 1 m/s wake bound (21.44, 20.73, 20.89 mN: the longer wakes are
+chaotic, standard errors 0.14 and 0.22 mN over 21 wingbeats, and not monotone, so the bound is 3 x 0.71 mN, 10 %).
+What the wake's crossing rule does (``wing_crossing``): until 2026-12-14 wake nodes that would cross a wing were put
+back a core radius off it; at 1 m/s the lift then crept up with the steps (21.41, 21.67, 21.84 mN, order 0.52,
+Richardson 4.1 %), the hover wake bound read as non-monotone (17.77, 17.47, 17.47 mN: 5.1 %), and the spanwise hover
+trend was the same (17.79, 17.95, 18.22 mN). Before that, an offset of 0.05 sqrt(area) (0.02-0.2 mm, shrinking with
+the mesh) gave spanwise hover 17.86, 17.99, 18.57 mN (10.3 %) and steps at 1 m/s 21.91, 21.45, 21.50 mN (6.5 %). A
+larger core does not cure the rest: 0.3 c (with the core put-back) converges steps at 1 m/s (23.20, 23.16, 23.29 mN,
+bound 1.7 %) and brings the other studies within 3.5 %, but lifts 8 % more and the design's UVLM cruise trim then
+fails (its first tethered UVLM run, at the quasi-steady start, diverges); averaging the wake's normal velocity over
+four spanwise points per panel changed nothing (17.78, 17.95, 18.22 mN).
 ``convergence_core_radius`` reports the sensitivity to the wake core; ``lev_effect_hover`` the Polhamus switch's.
 """
 

@@ -58,6 +58,46 @@ def test_wing_crossing_option_reaches_the_solver() -> None:
     assert lift["pass-through"] != lift["put-back"]
 
 
+def test_cross_surface_core_option_and_the_cruise_start_it_keeps_regular() -> None:
+    """The wing's lattice seen from the partner wing takes the wake core (``cross_surface_core="wake"``). At the
+    quasi-steady 3 m/s cruise trim's kinematics with 20 spanwise panels, where the fwmav design's UVLM cruise trim
+    starts, the guard core let one wing's newest wake ring pass 0.65 mm from the other wing and the first wingbeat
+    lifted 81.6 m g at a mean rotation of -65.53 deg, against -0.13 m g at -66.03 deg (the trim's finite-difference
+    step). With the wake core the loads are regular and vary smoothly between the two points."""
+    import math
+
+    from fwmav.frames import R_G_b_from_euler
+    from fwmav.trim import apply_parameters
+
+    with pytest.raises(ConfigError, match="cross_surface_core.*'glued'"):
+        UVLMModel(cross_surface_core="glued")
+    assert UVLMModel().options["cross_surface_core"] == "wake"
+    sim = uvlm.Simulation([uvlm.SurfaceMesh.rectangular(0.05, 0.02, 2, 2)] * 2, cross_surface_core="guard")
+    assert sim.options()["cross_surface_core"] == "guard"
+    with pytest.raises(ConfigError, match="cross_surface_core"):
+        uvlm.Simulation([uvlm.SurfaceMesh.rectangular(0.05, 0.02, 2, 2)], cross_surface_core="singular")
+    v0 = hawkmoth()
+    loads = []
+    for mean_rotation in (-66.02791, -65.52791):
+        v, pitch = apply_parameters(
+            v0,
+            0.0,
+            {
+                "frequency": 20.196837,
+                "mean_rotation": math.radians(mean_rotation),
+                "body_pitch": math.radians(20.399456),
+                "sweep_bias": math.radians(-0.083368),
+            },
+        )
+        start = State(np.zeros(3), R_G_b_from_euler(0.0, pitch, 0.0), np.array([3.0, 0.0, 0.0]), np.zeros(3))
+        h = simulate(
+            v, "uvlm", start, wingbeats=1, steps_per_wingbeat=30, mode="tethered", model_options={"n_span": 20}
+        )
+        loads.append(-h["wb_external_force_G"][0] / v.weight)
+    assert np.all(np.abs(loads) < 2.0), loads
+    assert np.max(np.abs(loads[1] - loads[0])) < 0.1, loads
+
+
 def test_wing_overlap_is_recorded_when_the_wings_reach_across_the_body_plane() -> None:
     # the hawkmoth's +-58 deg stroke: at zero sweep bias both wings stay on their own side of the body's plane of
     # symmetry; at 40 deg they sweep 98 deg forward and the lattices interpenetrate by about a root chord

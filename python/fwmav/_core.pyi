@@ -100,6 +100,7 @@ class UvlmSolver:
         body_far_field_ratio: float | None = None,
         wing_crossing: str | None = None,
         wake_span_refinement: int | None = None,
+        cross_surface_core: str | None = None,
     ) -> UvlmSolver: ...
     def step(
         self,

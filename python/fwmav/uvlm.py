@@ -20,7 +20,7 @@ returns the body's force and moment (``StepLoads.body_force_G``, ``body_moment_G
 
 Options are named values (``wake="free" | "prescribed"``, ``core="vatistas2" | "scully" | "rankine"``,
 ``core_growth="lamb-oseen" | "constant"``, ``lev="off" | "polhamus"``, ``wing_crossing="put-back" |
-"pass-through"``); defaults are the Rust core's.
+"pass-through"``, ``cross_surface_core="wake" | "guard"``); defaults are the Rust core's.
 """
 
 from __future__ import annotations
@@ -121,12 +121,15 @@ class Simulation:
         body_far_field_ratio: float | None = None,
         wing_crossing: str | None = None,
         wake_span_refinement: int | None = None,
+        cross_surface_core: str | None = None,
     ) -> None:
         """Options left at None take the Rust core's defaults (see :meth:`options`); ``wake_max_rows=None``
         means an unbounded wake and ``-1`` the core's default bound. ``body``: a closed body mesh solved with the
         surfaces (``surfaces`` may then be empty); ``body_far_field_ratio`` its far-field switch in panel
         diameters. ``wake_span_refinement``: wake strips shed per trailing-edge panel (1 to 16, default 1; Rust
-        ``SolverOptions::wake_span_refinement``), not with a body."""
+        ``SolverOptions::wake_span_refinement``), not with a body. ``cross_surface_core``: the core of one
+        surface's lattice seen from another surface's points, ``"wake"`` (default: the wake's initial core) or
+        ``"guard"`` (the bound guard, as before 2026-12-14; Rust ``SolverOptions::cross_surface_core``)."""
         self.surfaces = list(surfaces)
         if wake_span_refinement is not None and (
             isinstance(wake_span_refinement, bool)
@@ -153,6 +156,7 @@ class Simulation:
             body_far_field_ratio=body_far_field_ratio,
             wing_crossing=wing_crossing,
             wake_span_refinement=None if wake_span_refinement is None else int(wake_span_refinement),
+            cross_surface_core=cross_surface_core,
         )
         self.has_body = body is not None
 

@@ -8,7 +8,7 @@ use pyo3::types::PyDict;
 use uvlm_core::biot_savart::CoreGrowth;
 use uvlm_core::geometry::{RigidMotion, Vec3};
 use uvlm_core::loads::LevModel;
-use uvlm_core::solver::{self, SolverOptions};
+use uvlm_core::solver::{self, CrossSurfaceCore, SolverOptions};
 use uvlm_core::wake::{WakeModel, WingCrossing};
 
 use crate::body::BodyMesh;
@@ -33,6 +33,18 @@ fn parse_wing_crossing(name: &str) -> PyResult<WingCrossing> {
             "wing_crossing",
             format!("{other:?}"),
             "'put-back' or 'pass-through'",
+        )),
+    }
+}
+
+fn parse_cross_surface_core(name: &str) -> PyResult<CrossSurfaceCore> {
+    match name {
+        "wake" => Ok(CrossSurfaceCore::Wake),
+        "guard" => Ok(CrossSurfaceCore::Guard),
+        other => Err(config_error(
+            "cross_surface_core",
+            format!("{other:?}"),
+            "'wake' or 'guard'",
         )),
     }
 }
@@ -85,7 +97,7 @@ impl UvlmSolver {
         surfaces, rho = None, freestream_g = None, wake = None, core = None, core_radius_m = None,
         core_growth = None, eddy_viscosity_coefficient = None, kinematic_viscosity = None,
         bound_core_radius_m = None, wake_max_rows = None, lev = None, body = None, body_far_field_ratio = None,
-        wing_crossing = None, wake_span_refinement = None
+        wing_crossing = None, wake_span_refinement = None, cross_surface_core = None
     ))]
     #[allow(clippy::too_many_arguments)]
     fn new(
@@ -105,6 +117,7 @@ impl UvlmSolver {
         body_far_field_ratio: Option<f64>,
         wing_crossing: Option<&str>,
         wake_span_refinement: Option<usize>,
+        cross_surface_core: Option<&str>,
     ) -> PyResult<Self> {
         let mut options = SolverOptions::default();
         if let Some(v) = rho {
@@ -159,6 +172,9 @@ impl UvlmSolver {
         if let Some(r) = wake_span_refinement {
             options.wake_span_refinement = r;
         }
+        if let Some(name) = cross_surface_core {
+            options.cross_surface_core = parse_cross_surface_core(name)?;
+        }
         let meshes = surfaces.into_iter().map(|s| s.inner).collect();
         let inner = solver::UvlmSolver::with_body(meshes, body.map(|b| b.inner), options).map_err(to_pyerr)?;
         Ok(Self { inner })
@@ -205,6 +221,13 @@ impl UvlmSolver {
             match o.wing_crossing {
                 WingCrossing::PutBack => "put-back",
                 WingCrossing::PassThrough => "pass-through",
+            },
+        )?;
+        d.set_item(
+            "cross_surface_core",
+            match o.cross_surface_core {
+                CrossSurfaceCore::Wake => "wake",
+                CrossSurfaceCore::Guard => "guard",
             },
         )?;
         Ok(d)

@@ -17,10 +17,13 @@
 //! holds the shortcut bit-identical to computing both). About 1.8x faster per step (`benchmarks/run.py`,
 //! `symmetric_step_speedup`); any asymmetry, however small, takes the full path.
 //!
-//! Two core radii: segments of a surface's own lattice seen from points on a surface (collocation points, load
+//! Two core radii: segments of a surface's own lattice seen from points on that surface (collocation points, load
 //! points) use `bound_core_radius_m` (only a guard: these points never lie on bound segments of a valid mesh, and a
 //! physical core there would change the steady solution on fine meshes); every wake segment, and every segment seen
-//! from a wake node, uses the physical core `core_radius_m` (grown with wake age by `core_growth`).
+//! from a wake node, uses the physical core `core_radius_m` (grown with wake age by `core_growth`). Segments of one
+//! surface seen from another surface's points use the physical core too ([`CrossSurfaceCore::Wake`], the default):
+//! to the partner wing a lattice line is a vortex like any wake line, and two wings that pass within a fraction of a
+//! millimetre of each other must not see each other's singular kernel (see [`CrossSurfaceCore`]).
 
 use crate::biot_savart::{self, CoreGrowth, Segments, VortexCore};
 use crate::body::Flow;
@@ -34,6 +37,27 @@ use crate::wake::{self, SurfaceWake, WakeModel, WingCrossing};
 use crate::wing_body::{self, reflect, BodyState};
 use faer::linalg::solvers::Solve;
 use rayon::prelude::*;
+
+/// Core radius of the segments of one surface's lattice (and its attached ring) seen from the collocation and load
+/// points of another surface.
+///
+/// Why the wake core by default: with the guard core, a wing whose lattice or newest wake ring passes close to its
+/// partner's collocation points makes the influence matrix nearly singular. Measured on the hawkmoth at 3 m/s (20
+/// spanwise panels, the quasi-steady cruise trim's kinematics, 2026-12-14, session 8): the first shed ring of one wing
+/// passed 0.65 mm from the other wing and the solved circulation jumped from 0.023 to 3.8 m²/s in one step (lift
+/// 2000 m g); a 0.5 deg change of the mean rotation separated such a run from a regular one, so the trim's
+/// finite-difference Jacobian and line search failed there. To the partner, a lattice line is a vortex like any wake
+/// line, so it gets the same physical regularisation; a surface's own lattice keeps the guard (its steady and 2-D
+/// linear results are unchanged: they involve one surface, or surfaces far apart compared with the core).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum CrossSurfaceCore {
+    /// The wake's initial core `core_radius_m` (the default).
+    #[default]
+    Wake,
+    /// The bound guard `bound_core_radius_m`, as seen from the surface's own points (the behaviour before
+    /// 2026-12-14, session 8).
+    Guard,
+}
 
 /// Solver settings. Every field has a default (see [`SolverOptions::default`]) and is checked by `validate`.
 #[derive(Debug, Clone, PartialEq)]
@@ -82,6 +106,8 @@ pub struct SolverOptions {
     /// trailing vorticity is spread over each strip instead of lying on its edges. The attached ring keeps the
     /// panel's circulation (the Kutta condition is unchanged). Not available with a body.
     pub wake_span_refinement: usize,
+    /// Core of one surface's lattice seen from another surface's points. Default [`CrossSurfaceCore::Wake`].
+    pub cross_surface_core: CrossSurfaceCore,
 }
 
 impl Default for SolverOptions {
@@ -100,6 +126,7 @@ impl Default for SolverOptions {
             wing_crossing: WingCrossing::default(),
             body_far_field_ratio: DEFAULT_FAR_FIELD_RATIO,
             wake_span_refinement: 1,
+            cross_surface_core: CrossSurfaceCore::default(),
         }
     }
 }
@@ -615,11 +642,21 @@ impl UvlmSolver {
                 line.age,
             )
         };
+        let rc2_cross = self.rc2_cross_surface();
         let mut bases = Vec::with_capacity(ns);
+        // The same rings with the cross-surface core, seen from the other surfaces' collocation points (only when
+        // the two cores differ).
+        let mut bases_cross = Vec::with_capacity(ns);
         for k in 0..ns {
             let l0 = self.wakes[k].lines.front().map(|l| (l.nodes.as_slice(), rc2_line(l)));
             bases.push(Basis::new(&self.surfaces[k], &self.placed[k], l0, rc2_bound, refine));
+            if ns > 1 && rc2_cross != rc2_bound {
+                bases_cross.push(Basis::new(&self.surfaces[k], &self.placed[k], l0, rc2_cross, refine));
+            }
         }
+        let row_surface: Vec<usize> = (0..ns)
+            .flat_map(|k| std::iter::repeat_n(k, self.surfaces[k].n_panels()))
+            .collect();
         let colloc: Vec<(Vec3, Vec3)> = (0..ns)
             .flat_map(|k| {
                 self.placed[k]
@@ -632,26 +669,34 @@ impl UvlmSolver {
         let core = self.options.core;
         let mut a_rows = vec![0.0; n * n];
         let max_basis = bases.iter().map(|b| b.segs.len()).max().unwrap_or(0);
-        a_rows.par_chunks_mut(n.max(1)).zip(colloc.par_iter()).for_each_init(
-            || {
-                (
-                    vec![0.0; max_basis],
-                    vec![0.0; max_basis],
-                    vec![0.0; max_basis],
-                    vec![0.0; max_basis],
-                )
-            },
-            |(ux, uy, uz, un), (row, (c, nrm))| {
-                for (k, b) in bases.iter().enumerate() {
-                    let m = b.segs.len();
-                    biot_savart::per_segment_velocities(core, &b.segs, c, &mut ux[..m], &mut uy[..m], &mut uz[..m]);
-                    for q in 0..m {
-                        un[q] = ux[q] * nrm.x + uy[q] * nrm.y + uz[q] * nrm.z;
+        a_rows
+            .par_chunks_mut(n.max(1))
+            .zip(colloc.par_iter().zip(row_surface.par_iter()))
+            .for_each_init(
+                || {
+                    (
+                        vec![0.0; max_basis],
+                        vec![0.0; max_basis],
+                        vec![0.0; max_basis],
+                        vec![0.0; max_basis],
+                    )
+                },
+                |(ux, uy, uz, un), (row, ((c, nrm), &target))| {
+                    for (k, own) in bases.iter().enumerate() {
+                        let b = if k == target || bases_cross.is_empty() {
+                            own
+                        } else {
+                            &bases_cross[k]
+                        };
+                        let m = b.segs.len();
+                        biot_savart::per_segment_velocities(core, &b.segs, c, &mut ux[..m], &mut uy[..m], &mut uz[..m]);
+                        for q in 0..m {
+                            un[q] = ux[q] * nrm.x + uy[q] * nrm.y + uz[q] * nrm.z;
+                        }
+                        b.columns(&un[..m], &mut row[self.offsets[k]..self.offsets[k + 1]]);
                     }
-                    b.columns(&un[..m], &mut row[self.offsets[k]..self.offsets[k + 1]]);
-                }
-            },
-        );
+                },
+            );
         // Free-wake segments (surface-target cores = physical cores).
         let free = self.free_wake_segments();
         let colloc_pts: Vec<Vec3> = colloc.iter().map(|c| c.0).collect();
@@ -1093,11 +1138,21 @@ impl UvlmSolver {
         segs
     }
 
-    /// Segments of every surface's own lattice plus its attached ring, with the solved circulations. `rc2_wing` is
-    /// the squared core of the wing lines (bound guard for surface targets, physical core for wake targets).
-    fn bound_segments(&self, rc2_wing: f64) -> Segments {
+    /// Squared core radius of one surface's lattice seen from another surface's points ([`CrossSurfaceCore`]).
+    fn rc2_cross_surface(&self) -> f64 {
+        match self.options.cross_surface_core {
+            CrossSurfaceCore::Wake => self.options.core_radius_m.powi(2),
+            CrossSurfaceCore::Guard => self.options.bound_core_radius_m.powi(2),
+        }
+    }
+
+    /// Segments of every surface's own lattice plus its attached ring, with the solved circulations. The wing lines
+    /// of surface `target` have the squared core `rc2_own`, those of every other surface `rc2_other` (for surface
+    /// points: the bound guard and the cross-surface core; for wake targets, `None`, the physical core throughout).
+    fn bound_segments(&self, rc2_own: f64, rc2_other: f64, target: Option<usize>) -> Segments {
         let mut segs = Segments::default();
         for (k, s) in self.surfaces.iter().enumerate() {
+            let rc2_wing = if target == Some(k) { rc2_own } else { rc2_other };
             let ns1 = s.n_span + 1;
             let rings = &self.placed[k].rings;
             let g = &self.gamma[self.offsets[k]..self.offsets[k + 1]];
@@ -1157,8 +1212,6 @@ impl UvlmSolver {
         let skip = |k: usize| mirror.is_some_and(|p| p[k] < k);
         let rho = self.options.rho;
         let core = self.options.core;
-        let mut all = self.bound_segments(self.options.bound_core_radius_m.powi(2));
-        all.extend_from(free);
         // Load points: panel centres, then midpoints of the bound segments (KJ), per surface.
         // (A, B, net Γ, strip j for the spanwise bound segments of the strip's panels)
         let mut kj_segs: Vec<Vec<KjSegment>> = Vec::with_capacity(self.surfaces.len());
@@ -1202,14 +1255,32 @@ impl UvlmSolver {
             kj_segs.push(list);
         }
         let mut pts = Vec::new();
+        let mut pts_of = Vec::with_capacity(self.surfaces.len());
         for (k, p) in self.placed.iter().enumerate() {
             if skip(k) {
                 continue;
             }
+            let p0 = pts.len();
             pts.extend_from_slice(&p.centres);
             pts.extend(kj_segs[k].iter().map(|(a, b, _, _)| 0.5 * (a + b)));
+            pts_of.push((k, p0..pts.len()));
         }
-        let mut u = biot_savart::induced_velocities(core, &all, &pts);
+        let rc2_guard = self.options.bound_core_radius_m.powi(2);
+        let rc2_cross = self.rc2_cross_surface();
+        let mut u = if self.surfaces.len() > 1 && rc2_cross != rc2_guard {
+            // Each surface's points see their own lattice with the guard core and the others' with the cross core.
+            let mut u = Vec::with_capacity(pts.len());
+            for (k, range) in pts_of {
+                let mut segs = self.bound_segments(rc2_guard, rc2_cross, Some(k));
+                segs.extend_from(free);
+                u.extend(biot_savart::induced_velocities(core, &segs, &pts[range]));
+            }
+            u
+        } else {
+            let mut all = self.bound_segments(rc2_guard, rc2_guard, None);
+            all.extend_from(free);
+            biot_savart::induced_velocities(core, &all, &pts)
+        };
         if let Some(b) = &self.body {
             b.add_velocities(&pts, &mut u);
         }
@@ -1341,7 +1412,8 @@ impl UvlmSolver {
         }
         let mut vel = vec![self.options.freestream_g; pts.len()];
         if self.options.wake == WakeModel::Free {
-            let mut segs = self.bound_segments(self.options.core_radius_m.powi(2));
+            let rc2 = self.options.core_radius_m.powi(2);
+            let mut segs = self.bound_segments(rc2, rc2, None);
             segs.extend_from(&self.free_wake_segments());
             biot_savart::add_induced_velocities(self.options.core, &segs, &pts, &mut vel);
             if let Some(b) = &self.body {

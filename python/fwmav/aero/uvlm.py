@@ -51,6 +51,7 @@ from fwmav.errors import invalid
 SIDES = ("left", "right")
 BODY_MODELS = ("off", "isolated", "coupled")
 WING_CROSSINGS = ("put-back", "pass-through")
+CROSS_SURFACE_CORES = ("wake", "guard")
 
 
 class UVLMModel(AeroModel):
@@ -116,6 +117,18 @@ class UVLMModel(AeroModel):
       steady lift unchanged to 2e-6) gives the wing alone 18.71, 18.81, 18.98 mN against 19.27 at r = 4 and 18.58
       at r = 1: the refinement's effect comes from the wake the wing meets again half a wingbeat after shedding,
       so the old wake cannot be coarsened to save cost.
+    - ``cross_surface_core``: ``"wake"`` (default) or ``"guard"``: the core of one wing's lattice (and its attached
+      wake ring) seen from the other wing's collocation and load points (Rust
+      ``uvlm_core::solver::CrossSurfaceCore``). With ``"guard"`` (the behaviour before 2026-12-14, session 8) the
+      partner's lattice lines had the singular kernel's 1e-7 m guard, and wings that pass within a fraction of a
+      millimetre of each other made the linear system nearly singular: at the quasi-steady 3 m/s cruise trim's
+      kinematics with 20 spanwise panels, where ``fwmav design``'s UVLM cruise trim starts, the first wingbeat lifted
+      81.6 m g at a mean rotation of -65.53 deg against -0.13 m g at -66.03 deg (the circulation jumped from 0.023 to
+      3.8 m²/s in one step), so the trim's finite-difference Jacobian and line search failed there. With the wake's
+      initial core both points give regular loads (-0.45, -0.48 m g) and the cruise trim converges (23.998 Hz, mean
+      rotation -97.87 deg, body pitch -22.99 deg, 6 iterations). Where the wings stay apart the option hardly
+      matters: the tethered hawkmoth's hover lift 17.792 against 17.794 mN, 1 m/s thrust -3.509 against -3.503 mN
+      (defaults, wingbeats 4-8), and the spanwise hover study is unchanged (17.93, 18.25 mN at 20, 40 panels).
     - ``core_radius_chords``: initial vortex-core radius of the wake as a fraction of the mean chord (default 0.20:
       smaller cores let the hover wake blow up, 0.05 within ~3 wingbeats). The core grows with wake age by
       Lamb–Oseen/Squire diffusion r_c² = r_c0² + 4 α_L δ ν τ (``core_growth``, ``eddy_viscosity_coefficient`` δ).
@@ -181,9 +194,12 @@ class UVLMModel(AeroModel):
         root_cutout_m: float | None = None,
         wing_crossing: str = "pass-through",
         wake_span_refinement: int = 1,
+        cross_surface_core: str = "wake",
     ) -> None:
         if wing_crossing not in WING_CROSSINGS:
             raise invalid("wing_crossing", wing_crossing, f"one of {', '.join(WING_CROSSINGS)}")
+        if cross_surface_core not in CROSS_SURFACE_CORES:
+            raise invalid("cross_surface_core", cross_surface_core, f"one of {', '.join(CROSS_SURFACE_CORES)}")
         if body not in BODY_MODELS:
             raise invalid("body", body, f"one of {', '.join(BODY_MODELS)}")
         if root_cutout_m is not None:
@@ -212,6 +228,7 @@ class UVLMModel(AeroModel):
             root_cutout_m=root_cutout_m,
             wing_crossing=wing_crossing,
             wake_span_refinement=wake_span_refinement,
+            cross_surface_core=cross_surface_core,
         )
         self.root_cutout = None
         self.root_cutout_area_fraction = None
@@ -281,6 +298,7 @@ class UVLMModel(AeroModel):
             body=self._body_mesh if o["body"] == "coupled" else None,
             wing_crossing=o["wing_crossing"],
             wake_span_refinement=o["wake_span_refinement"],
+            cross_surface_core=o["cross_surface_core"],
         )
 
     def step(self, t: float, dt: float, body: BodyMotion, wings: dict[str, WingMotion]) -> AeroLoads:

@@ -87,7 +87,10 @@ UVLM wingbeats, 41 s; window means 1e-4, 2e-5, 2e-5 with σ ≤ 2e-6: at 3 m/s t
 wingbeat scatter is 1e-3 of the hover's; at the defaults of 2026-12-14, 8 x 10 panels, a 1-wingbeat wake and wake
 nodes passing through the wings: 23.81 Hz, -99.5 deg, -25.7 deg, 57.8 mW, 0.94 of the hover's 61.8 mW at 24.39 Hz,
 10 iterations, 93 runs, 292 UVLM wingbeats, 80 s on a loaded machine; with the nodes put back a core radius off the
-wings: 23.79 Hz, -99.4 deg, -25.7 deg, 57.7 mW, 20 s), like
+wings: 23.79 Hz, -99.4 deg, -25.7 deg, 57.7 mW, 20 s; with the wings' lattices seen from each other through the
+wake's core, ``cross_surface_core``, session 8: 23.84 Hz, -99.4 deg, -25.8 deg, 58.0 mW, 7 iterations, 68 runs, 9 s,
+and at 20 spanwise panels 24.00 Hz, -97.9 deg, -23.0 deg, 60.6 mW, where with the guard core the first tethered run
+of the search's Jacobian blew up and the trim failed), like
 the quasi-steady hover-set trim: the power is a valid cruise trim's, the attitude is not a hawkmoth's.
 ``'least-change'`` keeps the anchored solve on the wake model; the quasi-steady model always uses it.
 

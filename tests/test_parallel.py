@@ -57,3 +57,57 @@ def test_outcomes_reach_the_parent_while_other_points_still_run(tmp_path, monkey
     stats = run_local(toys.toy, todo, ["x"], on_outcome, workers=2, on_running=running.append)
     assert seen == [(toys.toy_key(0), "done"), (toys.toy_key(1), "done")]
     assert stats.pool_restarts == 0 and max(running) == 2 and running[-1] == 0
+
+
+def test_deferred_sigint_raises_only_where_checked_and_restores_the_handler():
+    import os
+    import signal
+
+    from fwmav.parallel import deferred_sigint
+
+    before = signal.getsignal(signal.SIGINT)
+    # as in a terminal (a background test run may inherit an ignored SIGINT, see test_sweep_toys.main)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    reached = False
+    with deferred_sigint() as check:
+        os.kill(os.getpid(), signal.SIGINT)  # would raise KeyboardInterrupt here with the default handler
+        reached = True
+        with pytest.raises(KeyboardInterrupt):
+            check()
+        check()  # consumed: a second check does not raise again
+    assert reached
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    # ignored SIGINT stays ignored, and check() never raises
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        with deferred_sigint() as check:
+            assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+            os.kill(os.getpid(), signal.SIGINT)
+            check()
+    finally:
+        signal.signal(signal.SIGINT, before)
+
+
+def test_ctrl_c_during_run_local_stops_the_pool_after_committing_finished_points(tmp_path, monkeypatch):
+    # SIGINT to the parent while workers run: KeyboardInterrupt out of run_local, the finished outcomes delivered
+    import os
+    import signal
+    import threading
+
+    monkeypatch.delenv(toys.CTRL_ENV, raising=False)
+    got = []
+
+    def on_outcome(o):
+        got.append(o.key)
+        if len(got) == 1:  # interrupt once the first point is committed, the others still queued or running
+            threading.Timer(0.05, os.kill, (os.getpid(), signal.SIGINT)).start()
+
+    todo = [(f"x={x}", {"x": float(x)}) for x in range(40)]
+    before = signal.signal(signal.SIGINT, signal.default_int_handler)  # as in a terminal (see above)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            run_local(toys.toy, todo, ["x"], on_outcome, workers=2)
+        assert 1 <= len(got) < len(todo)
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    finally:
+        signal.signal(signal.SIGINT, before)

@@ -105,8 +105,13 @@ def write_points(out_dir: str, writer: int, n: int) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
+    import signal
+
     from fwmav.sweep import run_sweep
 
+    # Ctrl-C as in a terminal: a test run launched in the background of a shell without job control inherits an
+    # ignored SIGINT, which Python keeps (and so does fwmav: `nohup fwmav grid ... &` is meant to ignore it)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     out, n, workers = (argv if argv is not None else sys.argv[1:])[:3]
     try:
         res = run_sweep(toy_points(int(n)), toy, out, CONFIG, workers=int(workers), progress=True)

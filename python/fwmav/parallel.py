@@ -12,7 +12,14 @@ Local backend (:func:`run_local`)
     sees the parent's current environment and ``sys.path``, inherits no threads or locks of the parent,
     behaves the same on Linux, macOS and Windows; the start-up cost is paid once per pool). At most
     ``workers`` points are in flight, so "in flight" is "running". Workers ignore SIGINT: Ctrl-C is handled
-    once, by the parent.
+    once, by the parent, and deferred (:func:`deferred_sigint`): the signal sets a flag that the parent's loop
+    checks at the top of each pass (every ``poll_s`` at most, after the finished points are committed), so the
+    KeyboardInterrupt is raised where the parent holds no lock of :mod:`concurrent.futures` and never in the
+    middle of a store write. Raised at an arbitrary point it could, in a window of a few bytecodes, leave a
+    future's lock held (``concurrent.futures.wait`` acquires them one by one in a context manager's
+    ``__enter__``, whose ``__exit__`` does not run if it is interrupted), and the pool's management thread,
+    which the interpreter joins at exit, would then wait on it for ever. A SIGINT that is ignored when the
+    backend starts (``nohup ... &``) stays ignored.
 
     A worker that dies (killed by a signal, out of memory, a crash in native code) breaks the pool
     (:class:`~concurrent.futures.process.BrokenProcessPool`): every point in flight at that moment is a
@@ -42,11 +49,13 @@ import pickle
 import signal
 import socket
 import sys
+import threading
 import time
 import traceback
 from collections import deque
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from concurrent.futures.process import BrokenProcessPool
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -147,6 +156,35 @@ def _ignore_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
+@contextmanager
+def deferred_sigint() -> Iterator[Callable[[], None]]:
+    """Defer Ctrl-C: within the block, SIGINT only sets a flag, and the yielded ``check()`` raises
+    :class:`KeyboardInterrupt` if it was set, at a point the caller chooses. The previous handler is restored on
+    exit. Outside the main thread (where no handler can be set), or when SIGINT is ignored, nothing changes and
+    ``check()`` does nothing."""
+    if threading.current_thread() is not threading.main_thread() or signal.getsignal(signal.SIGINT) in (
+        signal.SIG_IGN,
+        None,
+    ):
+        yield lambda: None
+        return
+    hit = threading.Event()
+
+    def on_sigint(signum: int, frame: Any) -> None:
+        hit.set()
+
+    def check() -> None:
+        if hit.is_set():
+            hit.clear()
+            raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGINT, on_sigint)
+    try:
+        yield check
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
 def _new_pool(n: int) -> cf.ProcessPoolExecutor:
     return cf.ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("spawn"), initializer=_ignore_sigint)
 
@@ -190,12 +228,29 @@ def run_local(
         return stats
     n = min(workers or default_workers(), len(todo))
     pending: deque[tuple[str, dict[str, Any]]] = deque(todo)
+    with deferred_sigint() as check_interrupt:
+        return _run_pool(fn, key_names, on_outcome, n, pending, on_running, poll_s, stats, check_interrupt)
+
+
+def _run_pool(
+    fn: PointFn,
+    key_names: Sequence[str],
+    on_outcome: OnOutcome,
+    n: int,
+    pending: deque[tuple[str, dict[str, Any]]],
+    on_running: OnRunning | None,
+    poll_s: float,
+    stats: LocalStats,
+    check_interrupt: Callable[[], None],
+) -> LocalStats:
+    """The loop of :func:`run_local`; ``check_interrupt()`` raises a deferred Ctrl-C between waits."""
     suspects: deque[tuple[str, dict[str, Any]]] = deque()
     strikes: dict[str, int] = {}
     in_flight: dict[cf.Future[Outcome], tuple[str, dict[str, Any]]] = {}
     pool = _new_pool(n)
     try:
         while pending or suspects or in_flight:
+            check_interrupt()
             if pending:
                 while pending and len(in_flight) < n:
                     key, point = pending.popleft()
@@ -206,6 +261,7 @@ def run_local(
                 in_flight[pool.submit(call_point, fn, key, point, list(key_names))] = (key, point)
             if on_running:
                 on_running(len(in_flight))
+            # (a deferred Ctrl-C is raised at the top of the next pass, after the finished points are committed)
             finished, _ = cf.wait(in_flight, timeout=poll_s, return_when=cf.FIRST_COMPLETED)
             crashed: list[tuple[str, dict[str, Any]]] = []
             for fut in finished:

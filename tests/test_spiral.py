@@ -188,3 +188,33 @@ def test_cli_spiral_bad_roll_is_exit_2() -> None:
         [sys.executable, "-m", "fwmav.cli", "spiral", "--roll-cmd", "80deg"], capture_output=True, text=True, timeout=60
     )
     assert out.returncode == 2 and "roll_cmd_rad" in out.stderr
+
+
+def test_cli_spiral_from_design_flies_the_folders_model(tmp_path, monkeypatch, capsys) -> None:
+    # a design folder whose hover trim is a UVLM one (a quasi-steady trim relabelled, so that nothing is flown)
+    import fwmav.spiral
+    from fwmav.cli import main
+    from fwmav.trim import trim
+    from fwmav.vehicle import hawkmoth
+
+    folder = tmp_path / "design"
+    folder.mkdir()
+    trim(hawkmoth(), 0.0).save(folder / "hover_trim.json")
+    obj = json.loads((folder / "hover_trim.json").read_text())
+    (folder / "hover_trim.json").write_text(json.dumps({**obj, "model": "uvlm"}))
+    (folder / "summary.json").write_text(json.dumps({"designed": {"df_hz": 5.0, "theta_cmd_rad": 0.4}}))
+    flown = {}
+
+    def fake_run_spiral(**kw):
+        flown.update(kw)
+        raise fwmav.errors.SolverError("stop here")
+
+    monkeypatch.setattr(fwmav.spiral, "run_spiral", fake_run_spiral)
+    assert main(["spiral", "--from-design", str(folder), "--json"]) == 2
+    assert flown["model"] == "uvlm" and flown["hover"].model == "uvlm"
+    assert "stop here" in capsys.readouterr().err
+    # another model than the folder's trim is an error naming --model
+    flown.clear()
+    assert main(["spiral", "--from-design", str(folder), "--model", "quasi-steady"]) == 2
+    err = capsys.readouterr().err
+    assert "--model" in err and "'uvlm'" in err and not flown

@@ -8,13 +8,24 @@ import argparse
 from fwmav.commands._model_options import add_model_option_argument
 
 
-def add_climb_arguments(p: argparse.ArgumentParser, *, per_climb: bool) -> None:
+def add_climb_arguments(p: argparse.ArgumentParser, *, per_climb: bool, model_from: str | None = None) -> None:
     """--vehicle, --model, --model-option, --wingbeats, --steps-per-wingbeat and --law, as every climb-running command
     takes them.
 
-    ``per_climb`` words the wingbeat limit for commands that run many climbs."""
+    ``per_climb`` words the wingbeat limit for commands that run many climbs. ``model_from``: the option that
+    supplies a stored trim (e.g. ``"--from-design"``); ``--model`` then defaults to None, which the command
+    resolves to that trim's model (else quasi-steady)."""
     p.add_argument("--vehicle", metavar="TOML", help="vehicle file (default: the built-in hawkmoth)")
-    p.add_argument("--model", default="quasi-steady", choices=["quasi-steady", "uvlm"], help="aerodynamic model")
+    if model_from is None:
+        p.add_argument("--model", default="quasi-steady", choices=["quasi-steady", "uvlm"], help="aerodynamic model")
+    else:
+        p.add_argument(
+            "--model",
+            default=None,
+            choices=["quasi-steady", "uvlm"],
+            help=f"aerodynamic model (default quasi-steady; with {model_from} the model of its trim, and giving "
+            "another is an error)",
+        )
     add_model_option_argument(p)
     per = " per climb" if per_climb else ""
     p.add_argument("--wingbeats", type=int, default=None, help=f"largest number of wingbeats{per} (default 150)")

@@ -38,7 +38,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--df", default=None, metavar="HZ", help="frequency increase over hover, Hz (default: designed)")
     p.add_argument("--theta-cmd", default=None, metavar="ANGLE", help="pitch command (default: designed)")
     p.add_argument("--from-design", metavar="DIR", default=None, help="a `fwmav design` folder: its designed point")
-    add_climb_arguments(p, per_climb=True)
+    add_climb_arguments(p, per_climb=True, model_from="--from-design")
     p.add_argument("--out", metavar="DIR", default=None, help="output folder for spiral.json and the figures")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.add_argument(
@@ -73,6 +73,7 @@ def run(args: argparse.Namespace) -> int:
     say = (lambda s: None) if args.json else (lambda s: print(s, file=sys.stderr))
     hover = None
     design = args.from_design
+    model = args.model
     if design is not None:
         _, _, hover, _ = design_point(design)
         if hover is not None and not args.vehicle and args.model_option:
@@ -81,19 +82,32 @@ def run(args: argparse.Namespace) -> int:
                 " ".join(args.model_option),
                 "none with --from-design (the spiral flies the options of the folder's hover trim)",
             )
+        if hover is not None and not args.vehicle:
+            # The folder's trim was made with its own model: flying it with another one (the quasi-steady default
+            # of a fresh run, before 2026-12-14) starts the climbs off trim; the UVLM design's planar climb then
+            # diverged at wingbeat 40 (pitch -57 deg).
+            if model is not None and model != hover.model:
+                raise invalid(
+                    "--model",
+                    model,
+                    f"the model of the design folder's hover trim ({hover.model!r}), or leave it out",
+                )
+            model = hover.model
+    if model is None:
+        model = "quasi-steady"
     if hover is None or args.vehicle:
         vehicle = load_vehicle(args.vehicle) if args.vehicle else hawkmoth()
         from fwmav.commands._model_options import model_options_from_args
 
         ts = TrimSettings(steps_per_wingbeat=settings.steps_per_wingbeat, model_options=model_options_from_args(args))
-        hover = trim(vehicle, 0.0, model=args.model, settings=ts)
+        hover = trim(vehicle, 0.0, model=model, settings=ts)
         if not hover.converged:
             raise SolverError(f"the hover trim did not converge: {hover.failure}")
     res = run_spiral(
         roll_cmd_rad=roll,
         df_hz=df,
         theta_cmd_rad=theta,
-        model=args.model,
+        model=model,
         hover=hover,
         design=design,
         settings=settings,

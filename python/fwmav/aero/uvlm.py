@@ -155,7 +155,9 @@ class UVLMModel(AeroModel):
       the two studies that fail at 0.2 c, spanwise in hover (19.28, 19.60, 19.62 mN at 10/20/40)
       and steps at 1 m/s (22.88, 23.01, 22.98 mN at 40/80/160: bound 1.8 %), but not the wake bound (hover 19.27,
       19.12, 18.95; 1 m/s 22.87, 22.61, 21.97 mN at 1/2/4 wingbeats), and the 3 m/s UVLM cruise trim of ``fwmav
-      design`` then fails (line search from hover, and at 1 m/s on the continuation). 0.20 is the smallest of
+      design`` then failed (line search from hover, and at 1 m/s on the continuation; it converges since the
+      wings see each other through the wake core, ``cross_surface_core``: 23.01 Hz, body pitch -26.2 deg,
+      54.3 mW, hover 23.37 Hz, 56.2 mW; with ``"guard"`` it still stops in its line search). 0.20 is the smallest of
       the tested values with bounded hover and a step error of a few per cent; the sensitivity is a modelling
       uncertainty of this order, not a discretisation error.
     - ``core``: ``"vatistas2"`` (default), ``"scully"`` or ``"rankine"``.

@@ -55,8 +55,9 @@ trend was the same (17.79, 17.95, 18.22 mN). Before that, an offset of 0.05 sqrt
 the mesh) gave spanwise hover 17.86, 17.99, 18.57 mN (10.3 %) and steps at 1 m/s 21.91, 21.45, 21.50 mN (6.5 %). A
 larger core does not cure the rest: 0.3 c (with the core put-back) converges steps at 1 m/s (23.20, 23.16, 23.29 mN,
 bound 1.7 %) and brings the other studies within 3.5 %, but lifts 8 % more and the design's UVLM cruise trim then
-fails (its first tethered UVLM run, at the quasi-steady start, diverges); averaging the wake's normal velocity over
-four spanwise points per panel changed nothing (17.78, 17.95, 18.22 mN).
+failed (its first tethered UVLM run, at the quasi-steady start, diverged: the two wings' lattices seen through the
+singular guard core; with ``cross_surface_core="wake"``, the default since session 8, it converges); averaging
+the wake's normal velocity over four spanwise points per panel changed nothing (17.78, 17.95, 18.22 mN).
 The wake's spanwise resolution apart from the lattice's (``wake_span_refinement`` r, wake strips per trailing-edge
 panel; hover, wingbeats 4-8, 2026-12-14) shows where the pair's rise comes from. The pair's deficit against the wing
 alone (force doubled) depends mainly on how many wake strips each wing sheds, whatever the lattice: 0.79 mN with 10

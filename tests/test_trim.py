@@ -260,6 +260,17 @@ def test_settling_check_catches_a_drifting_transient() -> None:
     assert settling_check(_window(0.0, 1e-3, 8), 1e-3, 1e-3)["settled"]
 
 
+def test_settling_check_drift_floor_is_a_fraction_of_the_tolerance() -> None:
+    # a nearly periodic run (scatter 1e-9 m g, as the UVLM at 3 m/s) with a residual ramp of 5e-8 m g per wingbeat:
+    # the halves differ by 2e-7, far above 3 sigma sqrt(2/h) but 2e-4 of the tolerance: settled
+    quiet = settling_check(_window(0.0, 1e-9, 8, ramp=5e-8), 1e-3, 1e-3)
+    assert quiet["settled"], quiet["drift_failures"]
+    assert quiet["drift_limit"][2] == pytest.approx(0.01 * 1e-3)
+    # the same quiet run drifting by 5e-6 m g per wingbeat (halves 2e-5 apart, 2 % of the tolerance) is not settled
+    drifting = settling_check(_window(0.0, 1e-9, 8, ramp=5e-6), 1e-3, 1e-3)
+    assert not drifting["settled"] and "F_z" in drifting["drift_failures"]
+
+
 def test_tethered_loads_average_of_the_last_wingbeats(hover_fast) -> None:
     v = hover_fast.vehicle
     a = tethered_loads(v, 0.0, hover_fast.body_pitch_rad, wingbeats=3, steps_per_wingbeat=16, average=2)

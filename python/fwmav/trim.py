@@ -269,6 +269,13 @@ SCATTER_FACTOR = 2.0
 #: the check in 0.3 % of the cases per component, while a drift of the wake transient (0.03 m g in the first three
 #: wingbeats) stands far above it
 DRIFT_FACTOR = 3.0
+#: Floor of the drift limit as a fraction of the stated tolerance. In a nearly periodic run (the UVLM at 3 m/s:
+#: wingbeat scatter 1e-8 m g) the statistical limit shrinks to ~1e-7 m g, and a deterministic residual drift of that
+#: size, 1e-4 of the tolerance, failed ``fwmav stability --model uvlm --speed 3`` (2026-12-14, session 8: the halves
+#: differed by 1.34e-7 against a limit of 1.27e-7). A drift below 1 % of the tolerance per half-window is settled for
+#: the trim's purpose: it would take a hundred half-windows to move a converged mean by the tolerance. Drifts of the
+#: wake transient (0.03 m g) stand far above it.
+DRIFT_TOLERANCE_FRACTION = 0.01
 
 #: smallest steps per wingbeat of a trim, by model; fewer are raised to it with a logged note (or refused, or allowed:
 #: :attr:`TrimSettings.below_min_steps`). UVLM: 30, measured on the built-in hawkmoth in hover (4 x 10 panels per
@@ -1310,7 +1317,8 @@ def settling_check(window: np.ndarray, ftol: float, mtol: float, transient: int 
     is zero as far as the run can tell (``limited_by`` says whether the stated tolerance or the scatter set it).
     Settling: the means of the window's two halves (h wingbeats each) differ by less than ``DRIFT_FACTOR · σ_d √(2/h)``
     (the standard error of that difference; σ_d the scatter from successive differences, ``σ_d² = mean(Δ²)/2``,
-    which a linear drift does not inflate; a floor of 1e-9 for a stateless model, σ = 0). The drift check means
+    which a linear drift does not inflate), but never below :data:`DRIFT_TOLERANCE_FRACTION` of the stated tolerance
+    (a nearly periodic run's statistical limit is far below anything the trim claims). The drift check means
     something for windows of 4 wingbeats or more (the UVLM default is 8)."""
     w = np.asarray(window, dtype=float)
     n = len(w)
@@ -1327,9 +1335,9 @@ def settling_check(window: np.ndarray, ftol: float, mtol: float, transient: int 
         # the scatter for the drift test from successive differences (von Neumann): a slow trend, which inflates
         # the sample standard deviation as much as it separates the halves, leaves it nearly unchanged
         sigma_d = np.sqrt(np.mean(np.diff(w, axis=0) ** 2, axis=0) / 2.0)
-        dlim = np.maximum(DRIFT_FACTOR * sigma_d * math.sqrt(2.0 / hh), 1e-9)
+        dlim = np.maximum(DRIFT_FACTOR * sigma_d * math.sqrt(2.0 / hh), DRIFT_TOLERANCE_FRACTION * tol)
     else:
-        drift, dlim = np.zeros(6), np.full(6, 1e-9)
+        drift, dlim = np.zeros(6), DRIFT_TOLERANCE_FRACTION * tol
     dratio = np.abs(drift) / dlim
     tol_fail = [
         f"{_CRITERIA6[i]} mean {mean[i]:+.3e} over {n} wingbeats (effective tolerance {eff[i]:.2e} = "
@@ -1339,7 +1347,8 @@ def settling_check(window: np.ndarray, ftol: float, mtol: float, transient: int 
         if ratio[i] >= 1.0
     ]
     drift_fail = [
-        f"{_CRITERIA6[i]} half-window means differ by {drift[i]:+.3e} > {dlim[i]:.2e} ({DRIFT_FACTOR:g} σ √(2/h))"
+        f"{_CRITERIA6[i]} half-window means differ by {drift[i]:+.3e} > {dlim[i]:.2e} ({DRIFT_FACTOR:g} σ √(2/h), at "
+        f"least {DRIFT_TOLERANCE_FRACTION:g} of the tolerance)"
         for i in range(6)
         if dratio[i] >= 1.0
     ]
@@ -2228,6 +2237,7 @@ __all__ = [
     "settling_check",
     "SCATTER_FACTOR",
     "DRIFT_FACTOR",
+    "DRIFT_TOLERANCE_FRACTION",
     "MIN_TRIM_STEPS_PER_WINGBEAT",
     "BELOW_MIN_STEPS_POLICIES",
     "min_trim_steps_per_wingbeat",

@@ -229,81 +229,66 @@ def run_local(
     n = min(workers or default_workers(), len(todo))
     pending: deque[tuple[str, dict[str, Any]]] = deque(todo)
     with deferred_sigint() as check_interrupt:
-        return _run_pool(fn, key_names, on_outcome, n, pending, on_running, poll_s, stats, check_interrupt)
-
-
-def _run_pool(
-    fn: PointFn,
-    key_names: Sequence[str],
-    on_outcome: OnOutcome,
-    n: int,
-    pending: deque[tuple[str, dict[str, Any]]],
-    on_running: OnRunning | None,
-    poll_s: float,
-    stats: LocalStats,
-    check_interrupt: Callable[[], None],
-) -> LocalStats:
-    """The loop of :func:`run_local`; ``check_interrupt()`` raises a deferred Ctrl-C between waits."""
-    suspects: deque[tuple[str, dict[str, Any]]] = deque()
-    strikes: dict[str, int] = {}
-    in_flight: dict[cf.Future[Outcome], tuple[str, dict[str, Any]]] = {}
-    pool = _new_pool(n)
-    try:
-        while pending or suspects or in_flight:
-            check_interrupt()
-            if pending:
-                while pending and len(in_flight) < n:
-                    key, point = pending.popleft()
+        suspects: deque[tuple[str, dict[str, Any]]] = deque()
+        strikes: dict[str, int] = {}
+        in_flight: dict[cf.Future[Outcome], tuple[str, dict[str, Any]]] = {}
+        pool = _new_pool(n)
+        try:
+            while pending or suspects or in_flight:
+                check_interrupt()
+                if pending:
+                    while pending and len(in_flight) < n:
+                        key, point = pending.popleft()
+                        in_flight[pool.submit(call_point, fn, key, point, list(key_names))] = (key, point)
+                elif suspects and not in_flight:  # isolation: a suspect runs alone
+                    key, point = suspects.popleft()
+                    stats.suspects_retried += 1
                     in_flight[pool.submit(call_point, fn, key, point, list(key_names))] = (key, point)
-            elif suspects and not in_flight:  # isolation: a suspect runs alone
-                key, point = suspects.popleft()
-                stats.suspects_retried += 1
-                in_flight[pool.submit(call_point, fn, key, point, list(key_names))] = (key, point)
-            if on_running:
-                on_running(len(in_flight))
-            # (a deferred Ctrl-C is raised at the top of the next pass, after the finished points are committed)
-            finished, _ = cf.wait(in_flight, timeout=poll_s, return_when=cf.FIRST_COMPLETED)
-            crashed: list[tuple[str, dict[str, Any]]] = []
-            for fut in finished:
-                key, point = in_flight.pop(fut)
-                try:
-                    outcome = fut.result()
-                except BrokenProcessPool:
-                    crashed.append((key, point))
-                    continue
-                except Exception as exc:  # noqa: BLE001 - e.g. a result that cannot be pickled back
-                    outcome = Outcome(
-                        key, point, "failed", finished_at=utc_now(),
-                        error="could not transfer the point or its result between processes: "
-                        + traceback_summary(exc),
-                    )  # fmt: skip
-                on_outcome(outcome)
-            if crashed or getattr(pool, "_broken", False):
-                # Every point still in flight dies with the pool: collect them all, then restart.
-                for fut, kp in list(in_flight.items()):
+                if on_running:
+                    on_running(len(in_flight))
+                # (a deferred Ctrl-C is raised at the top of the next pass, after the finished points are committed)
+                finished, _ = cf.wait(in_flight, timeout=poll_s, return_when=cf.FIRST_COMPLETED)
+                crashed: list[tuple[str, dict[str, Any]]] = []
+                for fut in finished:
+                    key, point = in_flight.pop(fut)
                     try:
-                        outcome = fut.result(timeout=5.0)
-                    except (BrokenProcessPool, cf.TimeoutError, cf.CancelledError):
-                        crashed.append(kp)
-                    else:
-                        on_outcome(outcome)
-                in_flight.clear()
-                _stop_pool(pool)
-                stats.pool_restarts += 1
-                for key, point in crashed:
-                    strikes[key] = strikes.get(key, 0) + 1
-                    if strikes[key] >= 2:
-                        on_outcome(Outcome(key, point, "failed", error=WORKER_DIED, finished_at=utc_now()))
-                    else:
-                        suspects.append((key, point))
-                pool = _new_pool(n)
-        pool.shutdown(wait=True)
-    except BaseException:
-        _stop_pool(pool)
-        raise
-    if on_running:
-        on_running(0)
-    return stats
+                        outcome = fut.result()
+                    except BrokenProcessPool:
+                        crashed.append((key, point))
+                        continue
+                    except Exception as exc:  # noqa: BLE001 - e.g. a result that cannot be pickled back
+                        outcome = Outcome(
+                            key, point, "failed", finished_at=utc_now(),
+                            error="could not transfer the point or its result between processes: "
+                            + traceback_summary(exc),
+                        )  # fmt: skip
+                    on_outcome(outcome)
+                if crashed or getattr(pool, "_broken", False):
+                    # Every point still in flight dies with the pool: collect them all, then restart.
+                    for fut, kp in list(in_flight.items()):
+                        try:
+                            outcome = fut.result(timeout=5.0)
+                        except (BrokenProcessPool, cf.TimeoutError, cf.CancelledError):
+                            crashed.append(kp)
+                        else:
+                            on_outcome(outcome)
+                    in_flight.clear()
+                    _stop_pool(pool)
+                    stats.pool_restarts += 1
+                    for key, point in crashed:
+                        strikes[key] = strikes.get(key, 0) + 1
+                        if strikes[key] >= 2:
+                            on_outcome(Outcome(key, point, "failed", error=WORKER_DIED, finished_at=utc_now()))
+                        else:
+                            suspects.append((key, point))
+                    pool = _new_pool(n)
+            pool.shutdown(wait=True)
+        except BaseException:
+            _stop_pool(pool)
+            raise
+        if on_running:
+            on_running(0)
+        return stats
 
 
 def import_distributed() -> Any:

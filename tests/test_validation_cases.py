@@ -27,8 +27,9 @@ KNOWN_DEVIATIONS = {
     "convergence_mesh_forward": "quick, one level below the defaults: chordwise lift 3.8 % at 4 panels, spanwise "
     "5/10/20 lift 4.8 %, thrust 5.5 % of |F|; the full study at the defaults has every lift error within 2.4 %, but "
     "its spanwise thrust (-4.04, -4.28, -4.26 mN at 10/20/40, not monotone) is 3.5 % of |F| and its spanwise power "
-    "(76.1, 77.3, 78.4 mW) 4.9 %, and at 80 panels the flow scatters again (lift standard error 0.14 mN, thrust "
-    "-3.90 mN): open",
+    "(76.1, 77.3, 78.4 mW) 4.9 %: from 40 panels the pair's flow is unsteady at the default core (a +-0.1 mN thrust "
+    "oscillation of 9-10 wingbeats at 40, bursts to -2.65 mN at 80; a 0.3-chord core is periodic but moves the lift "
+    "by 7-9 %): open",
     "convergence_mesh_single_wing": "quick (20 steps, wingbeats 4-5): 17.59, 17.45, 17.37 mN at 10/20/40 panels, "
     "order 0.84, Richardson 3.1 %; the full study (40 steps, wingbeats 4-8: 17.72, 17.54, 17.53 mN) 1.5 %",
 }
@@ -63,3 +64,50 @@ def test_convergence_estimate_richardson_and_non_monotone_bound() -> None:
     # Oscillating values: no extrapolation, the error is the factor times the largest difference.
     est = ConvergenceEstimate.of([1.0, 1.2, 1.1])
     assert not est.monotone and abs(est.error(1, 2.0) - NON_MONOTONE_FACTOR * 0.2 / 2.0) < 1e-12
+
+
+def test_convergence_estimate_judges_a_coarser_level() -> None:
+    from fwmav.validation.hawkmoth_uvlm import NON_MONOTONE_FACTOR, SAMPLING_FACTOR, ConvergenceEstimate
+
+    # a(h) = 1 + h^2 at h = 1/2, 1/4, 1/8, and a coarser solution 1.3 at h = 1 (outside the asymptotic range)
+    est = ConvergenceEstimate.of([1.25, 1.0625, 1.015625])
+    assert abs(est.error_of(1.3, 0.0, 1.0) - 0.3) < 1e-12
+    assert abs(est.error_of(1.3, 0.01, 2.0) - (0.3 + SAMPLING_FACTOR * 0.01) / 2.0) < 1e-12
+    assert est.error_of(est.values[1], 0.0, 1.0) == est.error(1, 1.0)
+    # not monotone: the bound covers the difference from the coarser value too
+    est = ConvergenceEstimate.of([1.0, 1.2, 1.1])
+    assert abs(est.error_of(0.5, 0.0, 1.0) - NON_MONOTONE_FACTOR * 0.5) < 1e-12
+
+
+def _means(lift: float, se: float = 0.0):
+    from fwmav.validation.hawkmoth_uvlm import CycleMeans
+
+    return CycleMeans(lift, -0.1 * lift, lift, 10.0 * lift, se, se, 5, se)
+
+
+def test_study_adds_a_fourth_level_when_the_differences_grow() -> None:
+    from fwmav.validation.hawkmoth_uvlm import _convergence_results, _study_runs
+
+    # differences 0.01 then 0.1 (growing), then 0.05: the default is outside the asymptotic range
+    lift = {2: 17.0, 4: 16.99, 8: 16.89, 16: 16.84}
+    asked = []
+
+    def run(x):
+        asked.append(x)
+        return _means(lift[x])
+
+    levels, runs = _study_runs([2, 4, 8], run, quick=False)
+    assert levels == [2, 4, 8, 16] and asked == [2, 4, 8, 16]
+    rows = _convergence_results("c", "wake", levels, 0, runs)
+    order = next(r for r in rows if r.quantity.startswith("lift: observed order"))
+    assert abs(order.computed - 1.0) < 1e-9 and "4/8/16 (2 outside" in order.quantity
+    error = next(r for r in rows if r.quantity.startswith("lift: error"))
+    # Richardson from 4/8/16 at order 1: 16.84 - 0.05 = 16.79; the default 17.0 is 0.21 from it
+    assert abs(error.computed - 0.21 / 17.0) < 1e-9
+    assert error.series["levels"] == [2.0, 4.0, 8.0, 16.0] and error.series["values"][0] == 17.0
+    # quick mode keeps three levels; shrinking differences need no fourth; nor do differences within the noise
+    assert _study_runs([2, 4, 8], run, quick=True)[0] == [2, 4, 8]
+    lift.update({2: 17.2, 4: 17.0})
+    assert _study_runs([2, 4, 8], run, quick=False)[0] == [2, 4, 8]
+    lift.update({2: 17.0, 4: 16.99})
+    assert _study_runs([2, 4, 8], lambda x: _means(lift[x], se=1.0), quick=False)[0] == [2, 4, 8]

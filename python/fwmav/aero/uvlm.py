@@ -62,24 +62,31 @@ class UVLMModel(AeroModel):
     The defaults (session 11): 8 x 10 panels per wing, 40 steps per wingbeat (the flight loop's), a 2-wingbeat wake
     convected with the combined core (``convection_core``), initial core 0.2 mean chords growing with age. What
     ``fwmav validate convergence`` measures at them (the tethered hawkmoth, wings only, means over wingbeats 4-8,
-    levels default x 1, 2, 4; lift, thrust against |F|, and positive power):
+    4-24 in the wake study; levels default x 1, 2, 4; lift, thrust against |F|, and positive power):
 
-    ==================  ===============================  =================================================
-    study               hover lift (mN) / error          1 m/s lift (mN) / error
-    ==================  ===============================  =================================================
-    steps 40/80/160     17.00, 17.04, 17.10 / 1.2 %      21.19, 21.31, 21.39 / 1.6 % (thrust 0.7 %)
-    wake 2/4/8 wb       17.00, 16.98, 16.88 / 1.8 %      21.19, 21.41, 21.54 / 2.5 % (thrust 1.4 %)
-    chordwise 8/16/32   17.00, 17.12, 17.16 / 1.4 %      21.19, 21.31, 21.36 / 1.1 % (thrust 0.4 %)
-    spanwise 10/20/40   17.00, 16.82, 16.75 / 2.1 %      21.19, 21.03, 21.11 / 2.4 % (thrust 3.5 %)
-    ==================  ===============================  =================================================
+    ==================  ===================================  =================================================
+    study               hover lift (mN) / error              1 m/s lift (mN) / error
+    ==================  ===================================  =================================================
+    steps 40/80/160     17.00, 17.04, 17.10 / 1.2 %          21.19, 21.31, 21.39 / 1.6 % (thrust 0.7 %)
+    wake 2/4/8(/16) wb  17.00, 16.98, 16.88, 16.83 / 1.2 %   21.19, 21.41, 21.54 / 2.5 % (thrust 1.4 %)
+    chordwise 8/16/32   17.00, 17.12, 17.16 / 1.4 %          21.19, 21.31, 21.36 / 1.1 % (thrust 0.4 %)
+    spanwise 10/20/40   17.00, 16.82, 16.75 / 2.1 %          21.19, 21.03, 21.11 / 2.4 % (thrust 3.5 %)
+    ==================  ===================================  =================================================
 
-    Every error is below issue 2's 3 % except the spanwise thrust at 1 m/s (-4.04, -4.28, -4.26 mN, not monotone:
-    3 x the largest difference, 3.5 % of |F|); the positive power converges within 1.5 % in every study but the
-    spanwise one at 1 m/s (76.1, 77.3, 78.4 mW: 4.9 %). That study is not converged: at 80 spanwise panels the 1 m/s
-    flow is no longer periodic (lift 21.00 mN with a standard error of 0.14 mN over wingbeats 4-8, thrust -3.90 mN,
-    power 78.2 mW; session 11), so the finer strips bring back a wingbeat-to-wingbeat scatter. The figures quoted
-    below for single options were measured at the defaults before session 11 (a 1-wingbeat wake convected with the
-    segments' own cores) unless they say otherwise; the table's values are what the defaults give now.
+    The hover wake study runs a fourth level (16 wingbeats, session 12): 2 and 4 wingbeats lie outside the
+    asymptotic range (their difference is smaller than the next), 4/8/16 converge at order 1.23, and the error at 2
+    wingbeats against their Richardson value is 1.2 %. Every error is below issue 2's 3 % except the spanwise thrust
+    at 1 m/s (-4.04, -4.28, -4.26 mN, not monotone: 3 x the largest difference, 3.5 % of |F|); the positive power
+    converges within 1.5 % in every study but the spanwise one at 1 m/s (76.1, 77.3, 78.4 mW: 4.9 %). That study is
+    not converged, and cannot be at this core: from 40 spanwise panels the pair's 1 m/s flow is no longer periodic
+    (a slow oscillation of +-0.1 mN in thrust with a period of 9-10 wingbeats at 40 panels; bursts to -2.65 mN at
+    80, lift standard error 0.07 mN over wingbeats 4-16). Strips narrower than the 3.7 mm core leave the core alone
+    to regularise the wake sheet, and there the two wings' wakes older than a wingbeat make the flow unsteady (the
+    wing alone, or the pair with a 1-wingbeat wake, is periodic at 80 panels). A 0.3-chord core is periodic through
+    80 panels and converges the thrust (order 1.1), but moves the lift by 7-9 %, so the default core stays (session
+    12; the measurements are in :mod:`fwmav.validation.hawkmoth_uvlm`). The figures quoted below for single options
+    were measured at the defaults before session 11 (a 1-wingbeat wake convected with the segments' own cores)
+    unless they say otherwise; the table's values are what the defaults give now.
 
     Options (all named values):
 
@@ -116,8 +123,8 @@ class UVLMModel(AeroModel):
       lift is 17.65, 17.00, 16.98, 16.88 mN at 1, 2, 4, 8 wingbeats and the 1 m/s lift 21.12, 21.19, 21.41, 21.54 mN
       (thrust -3.58, -4.03, -4.22, -4.29 mN; 40 steps, wingbeats 4-24). One wingbeat misses the wake the wing meets
       again a wingbeat after shedding it: error 3.9 % in hover and 3.1 % at 1 m/s (thrust 3.6 % of |F|); two are
-      within 1.8 % and 2.5 % (thrust 1.4 %). Two cost 2.1 x one (24 tethered wingbeats: 16 s against 7.5 s), four
-      6 x. Before session 11, with the segment core, the longer wakes were chaotic (the wing meets the wake of the
+      within 1.2 % (against the Richardson value of 4, 8, 16 wingbeats; 16.83 mN at 16) and 2.5 % (thrust 1.4 %).
+      Two cost 2.1 x one (24 tethered wingbeats: 16 s against 7.5 s), four 6 x. Before session 11, with the segment core, the longer wakes were chaotic (the wing meets the wake of the
       wingbeat before after each stroke reversal; wingbeat means scattered by 0.7 % in hover to 3 % at 1 m/s with
       2 wingbeats, 1.5-5 % with 4; 1 m/s lift 21.44, 20.73, 20.89 mN at 1/2/4 wingbeats, standard errors 0.14, 0.22
       mN: not monotone, bound 10 %), which is why the bound was 1 then. The far wake is not what the bound misses:

@@ -15,16 +15,46 @@ the error is Richardson's (monotone, order >= 0.5, capped at 2) or Eça & Hoekst
 plus two standard errors of the window mean, so that wingbeat-to-wingbeat scatter never passes for convergence.
 
 What they show at the defaults (session 11: 8 x 10 panels, 40 steps, a 2-wingbeat wake convected with the combined
-core, wake nodes passing through the wings; means over wingbeats 4-8): every lift and thrust error below 3 % but
-the spanwise thrust at 1 m/s (3.5 % of |F|); the table is in :class:`fwmav.aero.uvlm.UVLMModel`. Steps: hover
-17.00, 17.04, 17.10 mN (1.2 %), 1 m/s 21.19, 21.31, 21.39 mN (order 0.67, 1.6 %); wake 2/4/8 wingbeats: hover
-17.00, 16.98, 16.88 mN (1.8 %), 1 m/s 21.19, 21.41, 21.54 mN (order 0.78, 2.5 %); chordwise 8/16/32: 17.00, 17.12,
-17.16 mN (1.4 %), 21.19, 21.31, 21.36 mN (1.1 %); spanwise 10/20/40: 17.00, 16.82, 16.75 mN (order 1.25, 2.1 %),
-21.19, 21.03, 21.11 mN (2.4 %), thrust -4.04, -4.28, -4.26 mN (3.5 %). What changed them is the combined
-convection core (``convection_core``): a wake node sees the segments that convect it with its own core added, so
-the wing meeting its older wake, and the two wings' root wakes meeting near the plane of symmetry, no longer kick
-the nodes; the longer wakes then stay periodic and the bound could be set by accuracy (1 wingbeat was 3.9 % off in
-hover). The rest of this text is the record of the studies before session 11, at a 1-wingbeat wake convected
+core, wake nodes passing through the wings; means over wingbeats 4-8): every lift and thrust error below 3 % but the
+spanwise thrust at 1 m/s (3.5 % of |F|); the table is in :class:`fwmav.aero.uvlm.UVLMModel`. Steps: hover 17.00,
+17.04, 17.10 mN (1.2 %), 1 m/s 21.19, 21.31, 21.39 mN (order 0.67, 1.6 %); wake 2/4/8 wingbeats: hover 17.00, 16.98,
+16.88, 16.83 mN at 2/4/8/16 (order 1.23 over 4/8/16, 1.2 %; session 12, see below), 1 m/s 21.19, 21.41, 21.54 mN
+(order 0.78, 2.5 %); chordwise 8/16/32: 17.00, 17.12, 17.16 mN (1.4 %), 21.19, 21.31, 21.36 mN (1.1 %); spanwise
+10/20/40: 17.00, 16.82, 16.75 mN (order 1.25, 2.1 %), 21.19, 21.03, 21.11 mN (2.4 %), thrust -4.04, -4.28, -4.26 mN
+(3.5 %). What changed them is the combined convection core (``convection_core``): a wake node sees the segments that
+convect it with its own core added, so the wing meeting its older wake, and the two wings' root wakes meeting near
+the plane of symmetry, no longer kick the nodes; the longer wakes then stay periodic and the bound could be set by
+accuracy (1 wingbeat was 3.9 % off in hover).
+
+The hover wake-bound study (session 12) runs a fourth level, :func:`_study_runs`: 17.00, 16.98 mN at 2 and 4
+wingbeats, whose difference is smaller than the next (16.88 mN at 8), so the 2-4 pair lies outside the asymptotic
+range; 16 wingbeats give 16.83 mN (means over wingbeats 4-24; 16.82 over 17-30, 16.83 over 4-30: the filling
+wake does not bias it), and 4/8/16 converge (differences 0.10, 0.05 mN).
+
+Why the spanwise study at 1 m/s does not converge (session 12; tethered, the defaults but ``n_span``, 40 steps). A
+longer window does not make it monotone: over wingbeats 4-24 the thrust is -4.034, -4.277, -4.208 mN at 10/20/40
+panels (standard errors 0.002, 0.002, 0.019 mN), the lift 21.19, 21.04, 21.04 mN. At 10 and 20 panels the flow is
+periodic (at 10 the wake nodes repeat to 0.03 mm from wingbeat to wingbeat after wingbeat 8). At 40 it carries a
+slow oscillation, period 9-10 wingbeats and +-0.1 mN in thrust, that has not decayed by wingbeat 24 (the wake 0.5
+wingbeat old moves by 2-3 mm between wingbeats). At 80 the oscillation bursts: the thrust goes from -4.15 (wingbeat
+6) to -2.65 mN (wingbeat 9) and back by wingbeat 11, the lift from 21.15 to 20.47 mN. The bursts are in the mid-span
+circulation (largest at strips 25-45 of 80, a fiftieth of that at the root and the tip) in the first quarter of the
+upstroke, after the reversal at the front of the stroke (steps 18-26 of 40). What does not cause it, each run at 80
+panels over 12-16 wingbeats: the wing alone is periodic to 0.005 mN (-4.409 mN), and so is the pair with a
+1-wingbeat wake (-3.931 mN), so the loop is the two wings' wakes older than a wingbeat acting back on the wings; a 3
+mm root cut-out (thrust -2.28 mN in wingbeat 10 against -3.48 in wingbeat 6), wake nodes put back off the wings
+(-3.56 mN in wingbeat 10), and, in a diagnostic build, the wake older than a wingbeat moved with its last velocity
+instead of a free one (lift 19.7-22.0 mN: worse), all keep it. A larger core removes it: at 0.3 mean chords the
+thrust is -4.181, -4.465, -4.593 mN at 10/20/40 panels (monotone, order 1.1) and -4.58 at 80 (a slow drift of 0.05
+mN over 8 wingbeats), but the lift rises to 22.79, 22.66, 22.65 mN at 1 m/s (+7.6 % at 40 panels) and 18.53 mN in
+hover (+9 %); at 0.25 mean chords the 80-panel thrust still oscillates (+-0.15 mN, period about 10 wingbeats). The
+reading: the default mesh's mid-span strips (4.8 mm) are wider than the 3.7 mm core and smooth the wake sheet
+themselves; from 20 panels the core alone regularises it, and the pair's flow at 1 m/s with a 0.2-chord core is
+unsteady in that limit (with a 0.3-chord core it is not). So the spanwise thrust at 1 m/s has no mesh-converged
+steady value at this core: the study's bound (3 x the largest difference, 3.5 % of |F|) stands, and the core is not
+raised to pass it, since that moves the lift by 7-9 % to hide what a finer mesh shows.
+
+The rest of this text is the record of the studies before session 11, at a 1-wingbeat wake convected
 with the segments' own cores, where the spanwise hover, the 1 m/s wake bound and the 1 m/s steps did not converge.
 
 Before session 11 (8 x 10 panels, 40 steps, 1-wingbeat wake, segment core, wake nodes passing through the wings;
@@ -111,6 +141,7 @@ from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -404,26 +435,62 @@ class ConvergenceEstimate:
 
     def error(self, level: int, scale: float) -> float:
         """Estimated error of solution ``level`` (0, 1, 2) relative to ``scale``: discretisation plus sampling."""
-        sampling = SAMPLING_FACTOR * self.standard_errors[level] / abs(scale)
+        return self.error_of(self.values[level], self.standard_errors[level], scale)
+
+    def error_of(self, value: float, standard_error: float, scale: float) -> float:
+        """Estimated error, relative to ``scale``, of a solution ``value`` (window standard error
+        ``standard_error``) at this triplet's levels or at a coarser one (the level a fourth run left outside the
+        asymptotic range, :func:`_study_runs`): its distance from the Richardson value, or the non-monotone bound
+        over every difference including the one from ``value`` to the triplet; plus the sampling."""
+        sampling = SAMPLING_FACTOR * standard_error / abs(scale)
         if self.monotone:
-            return abs(self.values[level] - self.extrapolated) / abs(scale) + sampling
-        d = max(abs(self.values[1] - self.values[0]), abs(self.values[2] - self.values[1]))
+            return abs(value - self.extrapolated) / abs(scale) + sampling
+        v = self.values
+        d = max(abs(v[0] - value), abs(v[1] - v[0]), abs(v[2] - v[1]))
         return NON_MONOTONE_FACTOR * d / abs(scale) + sampling
 
 
 def convergence_series(
-    parameter: str, levels: list, est: ConvergenceEstimate, default_level: int, label: str
+    parameter: str,
+    levels: list,
+    est: ConvergenceEstimate,
+    default_level: int,
+    label: str,
+    values: list[float] | None = None,
+    standard_errors: list[float] | None = None,
 ) -> dict[str, object]:
-    """The data of a convergence row for :attr:`fwmav.validation.CaseResult.series`."""
+    """The data of a convergence row for :attr:`fwmav.validation.CaseResult.series`: ``est``'s values at ``levels``,
+    or ``values`` and ``standard_errors`` given for every level (a four-level study, :func:`_study_runs`)."""
+    values = list(est.values) if values is None else [float(x) for x in values]
+    ses = list(est.standard_errors) if standard_errors is None else [float(x) for x in standard_errors]
+    if len(values) != len(levels) or len(ses) != len(levels):
+        raise ValueError(f"{len(levels)} levels but {len(values)} values and {len(ses)} standard errors")
     return {
         "parameter": parameter,
         "levels": [float(x) for x in levels],
-        "values": list(est.values),
-        "standard_errors": list(est.standard_errors),
+        "values": values,
+        "standard_errors": ses,
         "extrapolated": est.extrapolated if math.isfinite(est.extrapolated) else None,
         "default_level": default_level,
         "label": label,
     }
+
+
+def _study_runs(levels: list, run: Callable[[object], CycleMeans], quick: bool) -> tuple[list, list[CycleMeans]]:
+    """Runs of a convergence study at ``levels`` (the default and its refinements by 2 and 4). In the full study, when
+    the lift's two differences do not shrink (and exceed their sampling noise), the default lies outside the
+    asymptotic range, where no order can be observed from these three; a fourth level (refined by 8) is run, and
+    :func:`_convergence_results` takes the order and the Richardson value from the three finest and judges the
+    default against them (Eça & Hoekstra 2014 ask for more than three grids for this reason: the coarsest of a
+    triplet often lies outside the asymptotic range). Quick mode keeps three levels: it is coarse by design. Measured
+    (session 12): only the hover wake-bound study adds a level, 2/4/8/16 wingbeats."""
+    runs = [run(x) for x in levels]
+    lift = ConvergenceEstimate.of([r.lift for r in runs], standard_errors=[r.lift_se for r in runs])
+    v = lift.values
+    if not quick and lift.resolved and abs(v[2] - v[1]) >= abs(v[1] - v[0]):
+        levels = [*levels, 2 * levels[-1]]
+        runs.append(run(levels[-1]))
+    return levels, runs
 
 
 def _convergence_results(
@@ -435,26 +502,37 @@ def _convergence_results(
     with_power: bool = True,
 ) -> list[CaseResult]:
     """Order and error at the default level of lift, thrust and positive mechanical power over three runs of
-    ``parameter`` at ``levels``. The power (paper Eq. 12, the aerodynamic and inertial joint torques times the joint
-    rates, negative parts dropped) is what the design's energy per altitude integrates; it depends on the force's
-    history over the wingbeat, not only on its mean (``with_power=False``: lift and thrust only)."""
-    lift = ConvergenceEstimate.of([r.lift for r in runs], standard_errors=[r.lift_se for r in runs])
-    thrust = ConvergenceEstimate.of([r.thrust for r in runs], standard_errors=[r.thrust_se for r in runs])
-    power = ConvergenceEstimate.of([r.power for r in runs], standard_errors=[r.power_se for r in runs])
-    resultant = runs[default_level].resultant
+    ``parameter`` at ``levels``, or four (:func:`_study_runs`: the order and the Richardson value from the three
+    finest, the default, level 0, judged against them). The power (paper Eq. 12, the aerodynamic and inertial joint
+    torques times the joint rates, negative parts dropped) is what the design's energy per altitude integrates; it
+    depends on the force's history over the wingbeat, not only on its mean (``with_power=False``: lift and thrust
+    only)."""
+    fine = runs[-3:]
+    if len(runs) == 4 and default_level != 0:
+        raise ValueError(f"default_level = {default_level}: a four-level study judges its coarsest level, 0")
+    lift = ConvergenceEstimate.of([r.lift for r in fine], standard_errors=[r.lift_se for r in fine])
+    thrust = ConvergenceEstimate.of([r.thrust for r in fine], standard_errors=[r.thrust_se for r in fine])
+    power = ConvergenceEstimate.of([r.power for r in fine], standard_errors=[r.power_se for r in fine])
+    d = runs[default_level]
+    at_default = {"lift": (d.lift, d.lift_se), "thrust": (d.thrust, d.thrust_se), "power": (d.power, d.power_se)}
+    resultant = d.resultant
     at = f"{parameter} = {levels[default_level]}"
-    seq = "/".join(f"{x:g}" for x in levels)
+    seq = "/".join(f"{x:g}" for x in levels[-3:])
+    if len(runs) == 4:
+        seq += f" ({levels[0]:g} outside the asymptotic range)"
     window = f"wingbeats {TRANSIENT_WINGBEATS + 1}-{TRANSIENT_WINGBEATS + runs[0].wingbeats}"
     out = []
     quantities = [
-        ("lift", lift, lift.values[default_level], "its value", "mN"),
+        ("lift", lift, at_default["lift"][0], "its value", "mN"),
         ("thrust", thrust, resultant, "|F|", "mN"),
     ]
     if with_power:
-        quantities.append(("power", power, power.values[default_level], "its value", "mW"))
+        quantities.append(("power", power, at_default["power"][0], "its value", "mW"))
     for what, est, scale, rel, unit in quantities:
-        shown = ", ".join(f"{x * 1e3:.4g}" for x in est.values)
-        ses = ", ".join(f"{x * 1e3:.2g}" for x in est.standard_errors)
+        all_values = [at_default[what][0], *est.values] if len(runs) == 4 else list(est.values)
+        all_ses = [at_default[what][1], *est.standard_errors] if len(runs) == 4 else list(est.standard_errors)
+        shown = ", ".join(f"{x * 1e3:.4g}" for x in all_values)
+        ses = ", ".join(f"{x * 1e3:.2g}" for x in all_ses)
         kind = "Richardson" if est.monotone else f"{NON_MONOTONE_FACTOR:g} x max diff"
         values_text = f"means over {window}: {shown} {unit}, standard errors {ses} {unit}"
         # the power is not in issue 2's list: it is the design's objective (energy per altitude), held to the same
@@ -481,13 +559,19 @@ def _convergence_results(
                 name,
                 f"{what}: error at {at} / {rel} ({kind} + {SAMPLING_FACTOR:g} SE)",
                 0.0,
-                est.error(default_level, scale),
+                est.error_of(*at_default[what], scale),
                 0.03,
                 "absolute",
                 f"{source}: at the defaults the estimated discretisation error is below 3 % ({values_text})"
                 + ("" if est.monotone else "; not monotone: Eca & Hoekstra 2014 bound"),
                 series=convergence_series(
-                    parameter, levels, est, default_level, f"cycle-mean {what} ({'W' if unit == 'mW' else 'N'})"
+                    parameter,
+                    levels,
+                    est,
+                    default_level,
+                    f"cycle-mean {what} ({'W' if unit == 'mW' else 'N'})",
+                    values=all_values,
+                    standard_errors=all_ses,
                 ),
             )
         )
@@ -499,7 +583,7 @@ def _steps_case(speed: float, quick: bool, name: str) -> list[CaseResult]:
     default = DEFAULT_STEPS_PER_WINGBEAT // 4 if quick else DEFAULT_STEPS_PER_WINGBEAT
     levels = [default, 2 * default, 4 * default]
     wingbeats = TRANSIENT_WINGBEATS + (WINDOW_WINGBEATS_QUICK if quick else WINDOW_WINGBEATS)
-    runs = [hawkmoth_cycle_means(speed, n, wingbeats) for n in levels]
+    levels, runs = _study_runs(levels, lambda n: hawkmoth_cycle_means(speed, n, wingbeats), quick)
     return _convergence_results(name, "steps/wingbeat", levels, 0, runs)
 
 
@@ -512,7 +596,7 @@ def _wake_case(speed: float, quick: bool, name: str) -> list[CaseResult]:
     # long windows: with the segment core the longer wakes were chaotic (wingbeat scatter up to 5 % at 1 m/s); with
     # the combined core they are periodic to 0.1 %, and the window costs little next to the 8-wingbeat wake itself
     wingbeats = TRANSIENT_WINGBEATS + (WINDOW_WINGBEATS_QUICK + 1 if quick else CHAOTIC_WINDOW_WINGBEATS)
-    runs = [hawkmoth_cycle_means(speed, steps, wingbeats, wake_wingbeats=w) for w in levels]
+    levels, runs = _study_runs(levels, lambda w: hawkmoth_cycle_means(speed, steps, wingbeats, wake_wingbeats=w), quick)
     return _convergence_results(name, "wake bound (wingbeats)", levels, 0, runs)
 
 
@@ -526,7 +610,9 @@ def _mesh_case(speed: float, quick: bool, name: str) -> list[CaseResult]:
     for key in ("n_chord", "n_span"):
         default = o[key] // 2 if quick else o[key]
         levels = [default, 2 * default, 4 * default]
-        runs = [hawkmoth_cycle_means(speed, steps, wingbeats, **{key: n}) for n in levels]
+        levels, runs = _study_runs(
+            levels, lambda n, key=key: hawkmoth_cycle_means(speed, steps, wingbeats, **{key: n}), quick
+        )
         out += _convergence_results(name, key, levels, 0, runs)
     return out
 

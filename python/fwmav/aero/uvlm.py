@@ -124,12 +124,13 @@ class UVLMModel(AeroModel):
       (thrust -3.58, -4.03, -4.22, -4.29 mN; 40 steps, wingbeats 4-24). One wingbeat misses the wake the wing meets
       again a wingbeat after shedding it: error 3.9 % in hover and 3.1 % at 1 m/s (thrust 3.6 % of |F|); two are
       within 1.2 % (against the Richardson value of 4, 8, 16 wingbeats; 16.83 mN at 16) and 2.5 % (thrust 1.4 %).
-      Two cost 2.1 x one (24 tethered wingbeats: 16 s against 7.5 s), four 6 x. Before session 11, with the segment core, the longer wakes were chaotic (the wing meets the wake of the
-      wingbeat before after each stroke reversal; wingbeat means scattered by 0.7 % in hover to 3 % at 1 m/s with
-      2 wingbeats, 1.5-5 % with 4; 1 m/s lift 21.44, 20.73, 20.89 mN at 1/2/4 wingbeats, standard errors 0.14, 0.22
-      mN: not monotone, bound 10 %), which is why the bound was 1 then. The far wake is not what the bound misses:
-      continuing the dropped rows' mean circulation as semi-infinite trailing legs behind the oldest row (a
-      diagnostic build, session 10) moved the 1 m/s lift by 0.1 %.
+      Two cost 2.1 x one (24 tethered wingbeats: 16 s against 7.5 s), four 6 x. Before session 11, with the segment
+      core, the longer wakes were chaotic (the wing meets the wake of the wingbeat before after each stroke
+      reversal; wingbeat means scattered by 0.7 % in hover to 3 % at 1 m/s with 2 wingbeats, 1.5-5 % with 4; 1 m/s
+      lift 21.44, 20.73, 20.89 mN at 1/2/4 wingbeats, standard errors 0.14, 0.22 mN: not monotone, bound 10 %),
+      which is why the bound was 1 then. The far wake is not what the bound misses: continuing the dropped rows'
+      mean circulation as semi-infinite trailing legs behind the oldest row (a diagnostic build, session 10) moved
+      the 1 m/s lift by 0.1 %.
     - ``convection_core``: ``"combined"`` (default, session 11) or ``"segment"`` (before): the core with which a
       wake node sees the segments (lattices, attached rings, wakes) that convect it (Rust
       ``uvlm_core::solver::ConvectionCore``). A wake node is a point of a vortex line whose core has grown to

@@ -510,11 +510,17 @@ def _convergence_results(
     fine = runs[-3:]
     if len(runs) == 4 and default_level != 0:
         raise ValueError(f"default_level = {default_level}: a four-level study judges its coarsest level, 0")
-    lift = ConvergenceEstimate.of([r.lift for r in fine], standard_errors=[r.lift_se for r in fine])
-    thrust = ConvergenceEstimate.of([r.thrust for r in fine], standard_errors=[r.thrust_se for r in fine])
-    power = ConvergenceEstimate.of([r.power for r in fine], standard_errors=[r.power_se for r in fine])
+
+    def values(what: str, of: list[CycleMeans]) -> tuple[list[float], list[float]]:
+        """The means of ``what`` (a :class:`CycleMeans` field) over ``of`` and their standard errors."""
+        return [getattr(r, what) for r in of], [getattr(r, f"{what}_se") for r in of]
+
+    def estimate(what: str) -> ConvergenceEstimate:
+        means, ses = values(what, fine)
+        return ConvergenceEstimate.of(means, standard_errors=ses)
+
+    lift, thrust, power = (estimate(w) for w in ("lift", "thrust", "power"))
     d = runs[default_level]
-    at_default = {"lift": (d.lift, d.lift_se), "thrust": (d.thrust, d.thrust_se), "power": (d.power, d.power_se)}
     resultant = d.resultant
     at = f"{parameter} = {levels[default_level]}"
     seq = "/".join(f"{x:g}" for x in levels[-3:])
@@ -523,14 +529,13 @@ def _convergence_results(
     window = f"wingbeats {TRANSIENT_WINGBEATS + 1}-{TRANSIENT_WINGBEATS + runs[0].wingbeats}"
     out = []
     quantities = [
-        ("lift", lift, at_default["lift"][0], "its value", "mN"),
+        ("lift", lift, d.lift, "its value", "mN"),
         ("thrust", thrust, resultant, "|F|", "mN"),
     ]
     if with_power:
-        quantities.append(("power", power, at_default["power"][0], "its value", "mW"))
+        quantities.append(("power", power, d.power, "its value", "mW"))
     for what, est, scale, rel, unit in quantities:
-        all_values = [at_default[what][0], *est.values] if len(runs) == 4 else list(est.values)
-        all_ses = [at_default[what][1], *est.standard_errors] if len(runs) == 4 else list(est.standard_errors)
+        all_values, all_ses = values(what, runs)
         shown = ", ".join(f"{x * 1e3:.4g}" for x in all_values)
         ses = ", ".join(f"{x * 1e3:.2g}" for x in all_ses)
         kind = "Richardson" if est.monotone else f"{NON_MONOTONE_FACTOR:g} x max diff"
@@ -559,7 +564,7 @@ def _convergence_results(
                 name,
                 f"{what}: error at {at} / {rel} ({kind} + {SAMPLING_FACTOR:g} SE)",
                 0.0,
-                est.error_of(*at_default[what], scale),
+                est.error_of(getattr(d, what), getattr(d, f"{what}_se"), scale),
                 0.03,
                 "absolute",
                 f"{source}: at the defaults the estimated discretisation error is below 3 % ({values_text})"

@@ -22,14 +22,13 @@ KNOWN_DEVIATIONS = {
     "thrust 8.6 % of |F|); the full study at the default (40/80/160: 21.19, 21.31, 21.39 mN, order 0.67) puts the "
     "error at 40 steps at 1.6 % (thrust 0.7 %)",
     "convergence_mesh_hover": "quick, one level below the defaults: chordwise 4/8/16 (16.72, 17.11, 17.23 mN) error "
-    "3.5 % at 4 panels, spanwise 5/10/20 (17.89, 17.11, 16.92 mN) 6.4 % at 5; the full study at the defaults: "
-    "chordwise 8/16/32 1.4 %, spanwise 10/20/40 (17.00, 16.82, 16.75 mN, order 1.25) 2.1 %",
+    "3.5 % at 4 panels, spanwise 5/10/20 at 40 steps (17.85, 17.01, 16.78 mN) 7.5 % at 5; the full study at the "
+    "defaults: chordwise 8/16/32 1.4 %, spanwise 10/20/40 at 80 steps (17.04, 16.85, 16.78 mN, order 1.45) 2.0 %",
     "convergence_mesh_forward": "quick, one level below the defaults: chordwise lift 3.8 % at 4 panels, spanwise "
-    "5/10/20 lift 4.8 %, thrust 5.5 % of |F|; the full study at the defaults has every lift error within 2.4 %, but "
-    "its spanwise thrust (-4.04, -4.28, -4.26 mN at 10/20/40, not monotone) is 3.5 % of |F| and its spanwise power "
-    "(76.1, 77.3, 78.4 mW) 4.9 %: from 40 panels the pair's flow is unsteady at the default core (a +-0.1 mN thrust "
-    "oscillation of 9-10 wingbeats at 40, bursts to -2.65 mN at 80; a 0.3-chord core is periodic but moves the lift "
-    "by 7-9 %): open",
+    "5/10/20 at 40 steps lift 3.6 %, thrust 5.8 % of |F|, power 7.3 %; the full study at the defaults has every lift "
+    "and thrust error within 1.9 % (spanwise at 80 steps, where every level is periodic: thrust -4.14, -4.40, -4.48 "
+    "mN, order 1.87, 1.7 % of |F|), but its spanwise power (75.85, 77.19, 78.02 mW, order 0.71) is 4.6 % at 10 "
+    "panels: open",
     "convergence_mesh_single_wing": "quick (20 steps, wingbeats 4-5): 17.59, 17.45, 17.37 mN at 10/20/40 panels, "
     "order 0.84, Richardson 3.1 %; the full study (40 steps, wingbeats 4-8: 17.72, 17.54, 17.53 mN) 1.5 %",
 }
@@ -111,3 +110,28 @@ def test_study_adds_a_fourth_level_when_the_differences_grow() -> None:
     assert _study_runs([2, 4, 8], run, quick=False)[0] == [2, 4, 8]
     lift.update({2: 17.0, 4: 16.99})
     assert _study_runs([2, 4, 8], lambda x: _means(lift[x], se=1.0), quick=False)[0] == [2, 4, 8]
+
+
+def test_spanwise_study_runs_at_the_finer_step(monkeypatch: pytest.MonkeyPatch) -> None:
+    from fwmav.validation import hawkmoth_uvlm as h
+
+    asked = []
+
+    def cycle_means(speed, steps, wingbeats, **options):
+        ((key, n),) = options.items()
+        asked.append((key, n, steps))
+        return _means(17.0 + 1.0 / n)  # converging at first order in either parameter
+
+    monkeypatch.setattr(h, "hawkmoth_cycle_means", cycle_means)
+    rows = h._mesh_case(1.0, False, "c")
+    steps = {key: s for key, _, s in asked}
+    assert steps == {"n_chord": h.DEFAULT_STEPS_PER_WINGBEAT, "n_span": 80}
+    assert sorted(n for key, n, _ in asked if key == "n_span") == [10, 20, 40]
+    span = [r.quantity for r in rows if "n_span" in r.quantity]
+    chord = [r.quantity for r in rows if "n_chord" in r.quantity]
+    assert span and all("at 80 steps/wingbeat" in q for q in span)
+    assert chord and not any("steps/wingbeat" in q for q in chord)
+    # quick mode: one level coarser, the spanwise study at twice its 20 steps
+    asked.clear()
+    h._mesh_case(1.0, True, "c")
+    assert {key: s for key, _, s in asked} == {"n_chord": 20, "n_span": 40}

@@ -62,7 +62,8 @@ class UVLMModel(AeroModel):
     The defaults (session 11): 8 x 10 panels per wing, 40 steps per wingbeat (the flight loop's), a 2-wingbeat wake
     convected with the combined core (``convection_core``), initial core 0.2 mean chords growing with age. What
     ``fwmav validate convergence`` measures at them (the tethered hawkmoth, wings only, means over wingbeats 4-8,
-    4-24 in the wake study; levels default x 1, 2, 4; lift, thrust against |F|, and positive power):
+    4-24 in the wake study; levels default x 1, 2, 4, the spanwise ones at 80 steps; lift, thrust against |F|, and
+    positive power):
 
     ==================  ===================================  =================================================
     study               hover lift (mN) / error              1 m/s lift (mN) / error
@@ -70,21 +71,21 @@ class UVLMModel(AeroModel):
     steps 40/80/160     17.00, 17.04, 17.10 / 1.2 %          21.19, 21.31, 21.39 / 1.6 % (thrust 0.7 %)
     wake 2/4/8(/16) wb  17.00, 16.98, 16.88, 16.83 / 1.2 %   21.19, 21.41, 21.54 / 2.5 % (thrust 1.4 %)
     chordwise 8/16/32   17.00, 17.12, 17.16 / 1.4 %          21.19, 21.31, 21.36 / 1.1 % (thrust 0.4 %)
-    spanwise 10/20/40   17.00, 16.82, 16.75 / 2.1 %          21.19, 21.03, 21.11 / 2.4 % (thrust 3.5 %)
+    spanwise 10/20/40   17.04, 16.85, 16.78 / 2.0 %          21.31, 21.18, 21.20 / 1.8 % (thrust 1.7 %)
     ==================  ===================================  =================================================
 
     The hover wake study runs a fourth level (16 wingbeats, session 12): 2 and 4 wingbeats lie outside the
     asymptotic range (their difference is smaller than the next), 4/8/16 converge at order 1.23, and the error at 2
-    wingbeats against their Richardson value is 1.2 %. Every error is below issue 2's 3 % except the spanwise thrust
-    at 1 m/s (-4.04, -4.28, -4.26 mN, not monotone: 3 x the largest difference, 3.5 % of |F|); the positive power
-    converges within 1.5 % in every study but the spanwise one at 1 m/s (76.1, 77.3, 78.4 mW: 4.9 %). That study is
-    not converged, and cannot be at this core: from 40 spanwise panels the pair's 1 m/s flow is no longer periodic
-    (a slow oscillation of +-0.1 mN in thrust with a period of 9-10 wingbeats at 40 panels; bursts to -2.65 mN at
-    80, lift standard error 0.07 mN over wingbeats 4-16). Strips narrower than the 3.7 mm core leave the core alone
-    to regularise the wake sheet, and there the two wings' wakes older than a wingbeat make the flow unsteady (the
-    wing alone, or the pair with a 1-wingbeat wake, is periodic at 80 panels). A 0.3-chord core is periodic through
-    80 panels and converges the thrust (order 1.1), but moves the lift by 7-9 %, so the default core stays (session
-    12; the measurements are in :mod:`fwmav.validation.hawkmoth_uvlm`). The figures quoted below for single options
+    wingbeats against their Richardson value is 1.2 %. Every lift and thrust error is below issue 2's 3 %. The
+    positive power converges within 1.7 % in every study but the spanwise one at 1 m/s (75.85, 77.19, 78.02 mW at
+    10/20/40 panels, order 0.71: 4.6 %; about 3 % against 20/40/80 panels, so the default mesh puts the 1 m/s power
+    about 3 % low). The spanwise studies run at 80 steps per wingbeat (session 13): at 40 steps the pair's 1 m/s
+    flow is periodic at 10 and 20 panels but not from 40 (a +-0.1 mN thrust oscillation at 40 panels, bursts to
+    -2.65 mN at 80), and at 80 steps it is periodic at every level. At 40 steps the trailing edge moves up to 2.4
+    core radii per step, so the shed lines do not overlap; the default's coarse strips smooth that, finer strips do
+    not. So from 40 spanwise panels, run at least 80 steps per wingbeat. (Session 12 read the oscillation as the
+    0.2-chord core being too small, since a 0.3-chord core removes it at 40 steps but moves the lift by 7-9 %; the
+    measurements are in :mod:`fwmav.validation.hawkmoth_uvlm`). The figures quoted below for single options
     were measured at the defaults before session 11 (a 1-wingbeat wake convected with the segments' own cores)
     unless they say otherwise; the table's values are what the defaults give now.
 

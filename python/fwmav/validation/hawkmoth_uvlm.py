@@ -15,44 +15,45 @@ the error is Richardson's (monotone, order >= 0.5, capped at 2) or Eça & Hoekst
 plus two standard errors of the window mean, so that wingbeat-to-wingbeat scatter never passes for convergence.
 
 What they show at the defaults (session 11: 8 x 10 panels, 40 steps, a 2-wingbeat wake convected with the combined
-core, wake nodes passing through the wings; means over wingbeats 4-8): every lift and thrust error below 3 % but the
-spanwise thrust at 1 m/s (3.5 % of |F|); the table is in :class:`fwmav.aero.uvlm.UVLMModel`. Steps: hover 17.00,
+core, wake nodes passing through the wings; means over wingbeats 4-8): every lift and thrust error below 3 %, the
+spanwise studies run at 80 steps (session 13, :data:`SPANWISE_STUDY_STEPS_FACTOR`); the table is in
+:class:`fwmav.aero.uvlm.UVLMModel`. Steps: hover 17.00,
 17.04, 17.10 mN (1.2 %), 1 m/s 21.19, 21.31, 21.39 mN (order 0.67, 1.6 %); wake 2/4/8 wingbeats: hover 17.00, 16.98,
 16.88, 16.83 mN at 2/4/8/16 (order 1.23 over 4/8/16, 1.2 %; session 12, see below), 1 m/s 21.19, 21.41, 21.54 mN
 (order 0.78, 2.5 %); chordwise 8/16/32: 17.00, 17.12, 17.16 mN (1.4 %), 21.19, 21.31, 21.36 mN (1.1 %); spanwise
-10/20/40: 17.00, 16.82, 16.75 mN (order 1.25, 2.1 %), 21.19, 21.03, 21.11 mN (2.4 %), thrust -4.04, -4.28, -4.26 mN
-(3.5 %). What changed them is the combined convection core (``convection_core``): a wake node sees the segments that
-convect it with its own core added, so the wing meeting its older wake, and the two wings' root wakes meeting near
-the plane of symmetry, no longer kick the nodes; the longer wakes then stay periodic and the bound could be set by
-accuracy (1 wingbeat was 3.9 % off in hover).
+10/20/40 at 80 steps: 17.04, 16.85, 16.78 mN (order 1.45, 2.0 %), 21.31, 21.18, 21.20 mN (1.8 %), thrust -4.14,
+-4.40, -4.48 mN (order 1.87, 1.7 % of |F|); the one row over 3 % is the spanwise power at 1 m/s (75.85, 77.19, 78.02
+mW, order 0.71: 4.6 %). What changed them is the combined convection core (``convection_core``): a wake node
+sees the segments that convect it with its own core added, so the wing meeting its older wake, and the two wings'
+root wakes meeting near the plane of symmetry, no longer kick the nodes; the longer wakes then stay periodic and the
+bound could be set by accuracy (1 wingbeat was 3.9 % off in hover).
 
 The hover wake-bound study (session 12) runs a fourth level, :func:`_study_runs`: 17.00, 16.98 mN at 2 and 4
 wingbeats, whose difference is smaller than the next (16.88 mN at 8), so the 2-4 pair lies outside the asymptotic
 range; 16 wingbeats give 16.83 mN (means over wingbeats 4-24; 16.82 over 17-30, 16.83 over 4-30: the filling
 wake does not bias it), and 4/8/16 converge (differences 0.10, 0.05 mN).
 
-Why the spanwise study at 1 m/s does not converge (session 12; tethered, the defaults but ``n_span``, 40 steps). A
-longer window does not make it monotone: over wingbeats 4-24 the thrust is -4.034, -4.277, -4.208 mN at 10/20/40
-panels (standard errors 0.002, 0.002, 0.019 mN), the lift 21.19, 21.04, 21.04 mN. At 10 and 20 panels the flow is
-periodic (at 10 the wake nodes repeat to 0.03 mm from wingbeat to wingbeat after wingbeat 8). At 40 it carries a
-slow oscillation, period 9-10 wingbeats and +-0.1 mN in thrust, that has not decayed by wingbeat 24 (the wake 0.5
-wingbeat old moves by 2-3 mm between wingbeats). At 80 the oscillation bursts: the thrust goes from -4.15 (wingbeat
-6) to -2.65 mN (wingbeat 9) and back by wingbeat 11, the lift from 21.15 to 20.47 mN. The bursts are in the mid-span
-circulation (largest at strips 25-45 of 80, a fiftieth of that at the root and the tip) in the first quarter of the
-upstroke, after the reversal at the front of the stroke (steps 18-26 of 40). What does not cause it, each run at 80
-panels over 12-16 wingbeats: the wing alone is periodic to 0.005 mN (-4.409 mN), and so is the pair with a
-1-wingbeat wake (-3.931 mN), so the loop is the two wings' wakes older than a wingbeat acting back on the wings; a 3
-mm root cut-out (thrust -2.28 mN in wingbeat 10 against -3.48 in wingbeat 6), wake nodes put back off the wings
-(-3.56 mN in wingbeat 10), and, in a diagnostic build, the wake older than a wingbeat moved with its last velocity
-instead of a free one (lift 19.7-22.0 mN: worse), all keep it. A larger core removes it: at 0.3 mean chords the
-thrust is -4.181, -4.465, -4.593 mN at 10/20/40 panels (monotone, order 1.1) and -4.58 at 80 (a slow drift of 0.05
-mN over 8 wingbeats), but the lift rises to 22.79, 22.66, 22.65 mN at 1 m/s (+7.6 % at 40 panels) and 18.53 mN in
-hover (+9 %); at 0.25 mean chords the 80-panel thrust still oscillates (+-0.15 mN, period about 10 wingbeats). The
-reading: the default mesh's mid-span strips (4.8 mm) are wider than the 3.7 mm core and smooth the wake sheet
-themselves; from 20 panels the core alone regularises it, and the pair's flow at 1 m/s with a 0.2-chord core is
-unsteady in that limit (with a 0.3-chord core it is not). So the spanwise thrust at 1 m/s has no mesh-converged
-steady value at this core: the study's bound (3 x the largest difference, 3.5 % of |F|) stands, and the core is not
-raised to pass it, since that moves the lift by 7-9 % to hide what a finer mesh shows.
+Why the spanwise studies run at 80 steps per wingbeat (session 13). At the default 40 steps the 1 m/s spanwise
+study did not converge, and a longer window did not make it monotone: over wingbeats 4-24 the thrust was -4.034,
+-4.277, -4.208 mN at 10/20/40 panels (standard errors 0.002, 0.002, 0.019 mN), the lift 21.19, 21.04, 21.04 mN. At 10
+and 20 panels the flow was periodic (at 10 the wake nodes repeat to 0.03 mm from wingbeat to wingbeat after wingbeat
+8). At 40 it carried a slow oscillation, period 9-10 wingbeats and +-0.1 mN in thrust, that had not decayed by
+wingbeat 24. At 80 it burst: the thrust went from -4.15 (wingbeat 6) to -2.65 mN (wingbeat 9) and back by wingbeat 11,
+in the mid-span circulation in the first quarter of the upstroke. The wing alone and the pair with a 1-wingbeat wake
+were periodic at 80 panels; a root cut-out, wake nodes put back off the wings, and the old wake moved with its last
+velocity (a diagnostic build) kept it; a 0.3-chord core removed it but moved the lift by 7-9 %. Session 12 read this
+as the pair's flow turning unsteady at the 0.2-chord core once the strips are narrower than the core. The time step
+says otherwise: at 80 steps the same meshes are periodic at the default core (40 panels: thrust -4.4657 mN repeating
+to 1e-4 mN from wingbeat 10; 80 panels: -4.428 mN, settling by 0.01 mN over wingbeats 8-16; 10 and 20 panels
+periodic too). At 40 steps the trailing edge moves up to 2.4 initial core radii per step, so the shed lines do not
+overlap; the coarse strips of the default mesh smooth that, and finer strips do not. The spanwise studies therefore
+run at twice the run's steps, where every level is periodic; the default's spanwise error there is the mesh's, and
+its step error is the step study's. Means over wingbeats 4-8 at 80 steps: 1 m/s lift 21.31, 21.18, 21.20, 21.24 mN,
+thrust -4.140, -4.403, -4.475, -4.459 mN, power 75.85, 77.19, 78.02, 78.17 mW at 10/20/40/80 panels (the 80-panel run
+took 35 min, so it is not a level of the study); hover lift 17.04, 16.85, 16.78 mN, power 74.33, 74.95, 75.25 mW at
+10/20/40. The 1 m/s power's study is the one that fails (order 0.71, Richardson error 4.6 %); with the 80-panel run
+the differences shrink faster (1.35, 0.82, 0.15 mW) and the default's error against 20/40/80 is 3.1 %: the default 10
+spanwise panels put the power about 3 % low at 1 m/s.
 
 The rest of this text is the record of the studies before session 11, at a 1-wingbeat wake convected
 with the segments' own cores, where the spanwise hover, the 1 m/s wake bound and the 1 m/s steps did not converge.
@@ -266,6 +267,21 @@ FORWARD_SPEED = 1.0
 #: Steps per wingbeat at which the UVLM model is meant to run (the defaults' time step), checked by
 #: ``convergence_steps_*``.
 DEFAULT_STEPS_PER_WINGBEAT = 40
+#: Steps per wingbeat of the spanwise studies, as a multiple of the run's (full: 80). A study of one parameter must
+#: hold the others' errors small at every level it compares (Roache 1998, cited at MAX_ORDER). At 40 steps the
+#: finer spanwise meshes are not resolved in time:
+#: - the trailing edge moves up to 8.9 mm per step at 1 m/s (7.7 mm in hover), 2.4 initial core radii, so successive
+#:   shed lines do not overlap; vortex-blob discretisations converge when they do (Beale & Majda 1982, "Vortex
+#:   methods I", Math. Comp. 39). At 80 steps it is 4.5 mm, and 95 % of the trailing-edge node-steps move less
+#:   than one core radius.
+#: - at 1 m/s and 40 steps (session 13, the defaults but ``n_span``) the pair is periodic at 10 and 20 panels, but
+#:   not at 40 (a +-0.1 mN thrust oscillation with a period of 9-10 wingbeats) or at 80 (bursts to -2.65 mN).
+#: - at 80 steps it is periodic at every level: at 40 panels the thrust is -4.4657 mN, repeating to 1e-4 mN from
+#:   wingbeat 10 on; at 80 panels it settles to -4.428 mN, by 0.01 mN over wingbeats 8-16.
+#: So the 40-step spanwise study measured the time step failing at the finer meshes, not the mesh's error.
+#: The single-wing studies (:func:`_single_wing_mesh_case`) keep the run's steps: one wing alone is periodic at 40 steps
+#: through 80 panels (to 0.005 mN, session 12).
+SPANWISE_STUDY_STEPS_FACTOR = 2
 #: Wingbeats of starting transient left out of every convergence mean (as in the trim's settling window): at the
 #: defaults (2-wingbeat wake, combined core) the wingbeat-mean lift from wingbeat 4 on stays within 0.3 % of its later
 #: mean in hover (16.98, 17.05, 16.95, 17.05, 16.98, 17.00 mN, a decaying period-2 swing) and 0.1 % at 1 m/s (21.17,
@@ -500,13 +516,15 @@ def _convergence_results(
     default_level: int,
     runs: list[CycleMeans],
     with_power: bool = True,
+    condition: str = "",
 ) -> list[CaseResult]:
     """Order and error at the default level of lift, thrust and positive mechanical power over three runs of
     ``parameter`` at ``levels``, or four (:func:`_study_runs`: the order and the Richardson value from the three
     finest, the default, level 0, judged against them). The power (paper Eq. 12, the aerodynamic and inertial joint
     torques times the joint rates, negative parts dropped) is what the design's energy per altitude integrates; it
     depends on the force's history over the wingbeat, not only on its mean (``with_power=False``: lift and thrust
-    only)."""
+    only). ``condition``: what the study holds apart from the defaults, appended to the row names (" at 80
+    steps/wingbeat")."""
     fine = runs[-3:]
     if len(runs) == 4 and default_level != 0:
         raise ValueError(f"default_level = {default_level}: a four-level study judges its coarsest level, 0")
@@ -522,10 +540,11 @@ def _convergence_results(
     lift, thrust, power = (estimate(w) for w in ("lift", "thrust", "power"))
     d = runs[default_level]
     resultant = d.resultant
-    at = f"{parameter} = {levels[default_level]}"
+    at = f"{parameter} = {levels[default_level]}{condition}"
     seq = "/".join(f"{x:g}" for x in levels[-3:])
     if len(runs) == 4:
         seq += f" ({levels[0]:g} outside the asymptotic range)"
+    seq += condition
     window = f"wingbeats {TRANSIENT_WINGBEATS + 1}-{TRANSIENT_WINGBEATS + runs[0].wingbeats}"
     out = []
     quantities = [
@@ -606,19 +625,22 @@ def _wake_case(speed: float, quick: bool, name: str) -> list[CaseResult]:
 
 
 def _mesh_case(speed: float, quick: bool, name: str) -> list[CaseResult]:
+    """The chordwise study at the run's steps per wingbeat, the spanwise one at :data:`SPANWISE_STUDY_STEPS_FACTOR`
+    times them (each level resolved in time; see the constant)."""
     from fwmav.aero.uvlm import UVLMModel
 
     o = UVLMModel().options
     steps = DEFAULT_STEPS_PER_WINGBEAT // 2 if quick else DEFAULT_STEPS_PER_WINGBEAT
     wingbeats = TRANSIENT_WINGBEATS + (WINDOW_WINGBEATS_QUICK if quick else WINDOW_WINGBEATS)
     out = []
-    for key in ("n_chord", "n_span"):
+    for key, key_steps in (("n_chord", steps), ("n_span", SPANWISE_STUDY_STEPS_FACTOR * steps)):
         default = o[key] // 2 if quick else o[key]
         levels = [default, 2 * default, 4 * default]
         levels, runs = _study_runs(
-            levels, lambda n, key=key: hawkmoth_cycle_means(speed, steps, wingbeats, **{key: n}), quick
+            levels, lambda n, key=key, s=key_steps: hawkmoth_cycle_means(speed, s, wingbeats, **{key: n}), quick
         )
-        out += _convergence_results(name, key, levels, 0, runs)
+        condition = "" if key_steps == steps else f" at {key_steps} steps/wingbeat"
+        out += _convergence_results(name, key, levels, 0, runs, condition=condition)
     return out
 
 

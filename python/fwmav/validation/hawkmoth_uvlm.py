@@ -44,7 +44,7 @@ were periodic at 80 panels; a root cut-out, wake nodes put back off the wings, a
 velocity (a diagnostic build) kept it; a 0.3-chord core removed it but moved the lift by 7-9 %. Session 12 read this
 as the pair's flow turning unsteady at the 0.2-chord core once the strips are narrower than the core. The time step
 says otherwise: at 80 steps the same meshes are periodic at the default core (40 panels: thrust -4.4657 mN repeating
-to 1e-4 mN from wingbeat 10; 80 panels: -4.428 mN, settling by 0.01 mN over wingbeats 8-16; 10 and 20 panels
+to 1e-4 mN from wingbeat 12; 80 panels: -4.428 mN, settling by 0.01 mN over wingbeats 8-16; 10 and 20 panels
 periodic too). At 40 steps the trailing edge moves up to 2.4 initial core radii per step, so the shed lines do not
 overlap; the coarse strips of the default mesh smooth that, and finer strips do not. The spanwise studies therefore
 run at twice the run's steps, where every level is periodic; the default's spanwise error there is the mesh's, and
@@ -277,7 +277,7 @@ DEFAULT_STEPS_PER_WINGBEAT = 40
 #: - at 1 m/s and 40 steps (session 13, the defaults but ``n_span``) the pair is periodic at 10 and 20 panels, but
 #:   not at 40 (a +-0.1 mN thrust oscillation with a period of 9-10 wingbeats) or at 80 (bursts to -2.65 mN).
 #: - at 80 steps it is periodic at every level: at 40 panels the thrust is -4.4657 mN, repeating to 1e-4 mN from
-#:   wingbeat 10 on; at 80 panels it settles to -4.428 mN, by 0.01 mN over wingbeats 8-16.
+#:   wingbeat 12 on; at 80 panels it settles to -4.428 mN, by 0.01 mN over wingbeats 8-16.
 #: So the 40-step spanwise study measured the time step failing at the finer meshes, not the mesh's error.
 #: The single-wing studies (:func:`_single_wing_mesh_case`) keep the run's steps: one wing alone is periodic at 40 steps
 #: through 80 panels (to 0.005 mN, session 12).

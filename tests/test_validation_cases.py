@@ -130,6 +130,8 @@ def test_spanwise_study_runs_at_the_finer_step(monkeypatch: pytest.MonkeyPatch) 
     span = [r.quantity for r in rows if "n_span" in r.quantity]
     chord = [r.quantity for r in rows if "n_chord" in r.quantity]
     assert span and all("at 80 steps/wingbeat" in q for q in span)
+    axes = {r.series["parameter"] for r in rows if r.series and "n_span" in r.quantity}
+    assert axes == {"n_span at 80 steps/wingbeat"}
     assert chord and not any("steps/wingbeat" in q for q in chord)
     # quick mode: one level coarser, the spanwise study at twice its 20 steps
     asked.clear()

@@ -589,7 +589,7 @@ def _convergence_results(
                 f"{source}: at the defaults the estimated discretisation error is below 3 % ({values_text})"
                 + ("" if est.monotone else "; not monotone: Eca & Hoekstra 2014 bound"),
                 series=convergence_series(
-                    parameter,
+                    parameter + condition,
                     levels,
                     est,
                     default_level,

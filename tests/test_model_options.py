@@ -110,6 +110,7 @@ def test_grid_fingerprint_holds_the_model_options_only_when_set() -> None:
         ("body_panels=16x12", "uvlm", "body_panels: got '16x12', expected \\(n_axial, n_around\\)"),
         ("body_panels=(16, 2.5)", "uvlm", "body_panels\\[1\\]: got 2.5, expected an integer"),
         ("lev=3", "uvlm", "lev: got 3, expected a name"),
+        ("span_spacing=sine", "uvlm", "span_spacing: got 'sine', expected one of cosine, half-cosine-tip, uniform"),
         ("rotational=maybe", "quasi-steady", "rotational: got 'maybe', expected true or false"),
         ("n_strips=2.5", "quasi-steady", "n_strips: got 2.5, expected an integer"),
     ],

@@ -296,3 +296,21 @@ def _symmetric_hover_lift(option: str, values: tuple[str, ...], mesh: dict, step
         assert np.max(np.abs(f[:, 1])) < 1e-9 * np.max(np.abs(f[:, 2]))  # the mirrored pair stays symmetric
         lift[value] = float(h["wb_aero_force_total_G"][-1, 2])
     return lift
+
+
+def test_span_spacing_option_meshes_the_wing_with_the_named_spacing() -> None:
+    # the default clusters the panels at root and tip; the other spacings are study options (the default 16 panels
+    # were chosen with the cosine family, fwmav validate convergence_mesh)
+    v = hawkmoth()
+    pf = v.planform
+    widths = {}
+    for spacing in ("cosine", "half-cosine-tip", "uniform"):
+        m = UVLMModel(span_spacing=spacing, **SMALL)
+        m.reset(v)
+        expected = uvlm.SurfaceMesh.from_edges(pf.r_hat * pf.span, pf.x_le, pf.x_te, 3, 8, "uniform", spacing)
+        np.testing.assert_array_equal(m._mesh.nodes, expected.nodes)
+        widths[spacing] = np.diff(m._mesh.nodes[0, :, 1])
+    assert UVLMModel().options["span_spacing"] == "cosine"
+    np.testing.assert_allclose(widths["uniform"], pf.span / 8, rtol=1e-12)
+    assert widths["cosine"][0] < widths["cosine"][3] > widths["cosine"][-1]  # fine at both ends
+    assert widths["half-cosine-tip"][0] > widths["half-cosine-tip"][-1]  # fine at the tip only

@@ -113,27 +113,32 @@ def test_study_adds_a_fourth_level_when_the_differences_grow() -> None:
 
 
 def test_spanwise_study_runs_at_the_finer_step(monkeypatch: pytest.MonkeyPatch) -> None:
+    from fwmav.aero.uvlm import UVLMModel
     from fwmav.validation import hawkmoth_uvlm as h
 
     asked = []
 
     def cycle_means(speed, steps, wingbeats, **options):
-        ((key, n),) = options.items()
-        asked.append((key, n, steps))
+        asked.append((options, steps))
+        n = options.get("n_chord", 8) * options.get("n_span", 16)
         return _means(17.0 + 1.0 / n)  # converging at first order in either parameter
 
     monkeypatch.setattr(h, "hawkmoth_cycle_means", cycle_means)
     rows = h._mesh_case(1.0, False, "c")
-    steps = {key: s for key, _, s in asked}
-    assert steps == {"n_chord": h.DEFAULT_STEPS_PER_WINGBEAT, "n_span": 80}
-    assert sorted(n for key, n, _ in asked if key == "n_span") == [10, 20, 40]
+    n_span = UVLMModel().options["n_span"]
+    # the full study: each parameter refined from the model default, the other left at its default
+    assert [(o, s) for o, s in asked if "n_chord" in o] == [({"n_chord": n}, 40) for n in (8, 16, 32)]
+    assert [(o, s) for o, s in asked if "n_span" in o] == [({"n_span": n * n_span}, 80) for n in (1, 2, 4)]
     span = [r.quantity for r in rows if "n_span" in r.quantity]
     chord = [r.quantity for r in rows if "n_chord" in r.quantity]
     assert span and all("at 80 steps/wingbeat" in q for q in span)
     axes = {r.series["parameter"] for r in rows if r.series and "n_span" in r.quantity}
     assert axes == {"n_span at 80 steps/wingbeat"}
     assert chord and not any("steps/wingbeat" in q for q in chord)
-    # quick mode: one level coarser, the spanwise study at twice its 20 steps
+    # quick mode: on the QUICK_N_SPAN mesh, one level below it, the spanwise study at twice its 20 steps
     asked.clear()
     h._mesh_case(1.0, True, "c")
-    assert {key: s for key, _, s in asked} == {"n_chord": 20, "n_span": 40}
+    q = h.QUICK_N_SPAN
+    assert [(o["n_chord"], s) for o, s in asked[:3]] == [(4, 20), (8, 20), (16, 20)]
+    assert all(o["n_span"] == q for o, _ in asked[:3])
+    assert [(o["n_span"], o["n_chord"], s) for o, s in asked[3:]] == [(q // 2 * k, 8, 40) for k in (1, 2, 4)]

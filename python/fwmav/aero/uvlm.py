@@ -54,6 +54,7 @@ WING_CROSSINGS = ("put-back", "pass-through")
 CROSS_SURFACE_CORES = ("wake", "guard")
 WAKE_SHEDDINGS = ("every-step", "panel-spacing")
 CONVECTION_CORES = ("segment", "combined")
+SPAN_SPACINGS = ("cosine", "half-cosine-tip", "uniform")
 
 
 class UVLMModel(AeroModel):
@@ -112,6 +113,12 @@ class UVLMModel(AeroModel):
       its partner's spanwise mesh and moves little with its own, but two wings refined together keep rising (18.46
       mN at 80 panels, settled; the table is in :mod:`fwmav.validation.hawkmoth_uvlm`). With the combined
       convection core (session 11) the pair converges: 17.00, 16.82, 16.75 mN at 10/20/40, Richardson 2.1 %.
+    - ``span_spacing``: ``"cosine"`` (default: clustered at root and tip), ``"half-cosine-tip"`` (at the tip only)
+      or ``"uniform"``. The tethered hawkmoth at 1 m/s (80 steps, wingbeats 4-8, session 14) lifts 21.31, 21.18,
+      21.20 mN at 10/20/40 cosine panels, 20.58, 20.85, 21.03 mN with half-cosine-tip and 21.04, 20.88 mN uniform at
+      10/20, with positive power 75.85, 77.19, 78.02 mW, 75.04, 76.86, 77.89 mW and 76.35, 77.49 mW: the fine root
+      panels, where the two wings' root wakes meet near the plane of symmetry, matter to the lift, so the default
+      stays cosine and the default mesh was chosen with it.
     - ``wake``: ``"free"`` (default) or ``"prescribed"``.
     - ``wing_crossing``: ``"pass-through"`` (default) or ``"put-back"``: what happens to a wake node whose path
       during a step would cross a wing (Rust ``uvlm_core::wake::WingCrossing``). Passing through, the 1 m/s lift
@@ -262,6 +269,7 @@ class UVLMModel(AeroModel):
         cross_surface_core: str = "wake",
         wake_shedding: str = "every-step",
         convection_core: str = "combined",
+        span_spacing: str = "cosine",
     ) -> None:
         n_chord, n_span = as_int("n_chord", n_chord), as_int("n_span", n_span)
         wake_wingbeats = as_float("wake_wingbeats", wake_wingbeats)
@@ -281,6 +289,7 @@ class UVLMModel(AeroModel):
             ("cross_surface_core", cross_surface_core),
             ("wake_shedding", wake_shedding),
             ("convection_core", convection_core),
+            ("span_spacing", span_spacing),
         ):
             if not isinstance(text, str):
                 raise invalid(field, text, "a name (text)")
@@ -294,6 +303,8 @@ class UVLMModel(AeroModel):
             raise invalid("wake_shedding", wake_shedding, f"one of {', '.join(WAKE_SHEDDINGS)}")
         if convection_core not in CONVECTION_CORES:
             raise invalid("convection_core", convection_core, f"one of {', '.join(CONVECTION_CORES)}")
+        if span_spacing not in SPAN_SPACINGS:
+            raise invalid("span_spacing", span_spacing, f"one of {', '.join(SPAN_SPACINGS)}")
         if root_cutout_m is not None:
             try:
                 root_cutout_m = as_float("root_cutout_m", root_cutout_m)
@@ -323,6 +334,7 @@ class UVLMModel(AeroModel):
             cross_surface_core=cross_surface_core,
             wake_shedding=wake_shedding,
             convection_core=convection_core,
+            span_spacing=span_spacing,
         )
         self.root_cutout = None
         self.root_cutout_area_fraction = None
@@ -352,7 +364,7 @@ class UVLMModel(AeroModel):
             o["n_chord"],
             o["n_span"],
             chord_spacing="uniform",
-            span_spacing="cosine",
+            span_spacing=o["span_spacing"],
         )
         self._rows_per_wingbeat = None
         self._t0 = t0

@@ -55,6 +55,18 @@ took 35 min, so it is not a level of the study); hover lift 17.04, 16.85, 16.78 
 the differences shrink faster (1.35, 0.82, 0.15 mW) and the default's error against 20/40/80 is 3.1 %: the default 10
 spanwise panels put the power about 3 % low at 1 m/s.
 
+A 16-panel spanwise default (session 14, the full ``fwmav validate`` at it, 92 min on 2 workers). The finest runs put
+the 1 m/s power of 10 panels about 3 % low and of 16 panels 1.6-1.8 % low (76.81 mW against 78.20, 78.17, 78.05 mW at 64, 80,
+128 panels), and the 16-panel step, wake and chordwise studies and the hover spanwise study pass (hover spanwise lift
+16.91, 16.80, 16.80 mN at 16/32/64, 1.0 %; power 74.81, 75.20, 75.29 mW, 0.7 %). But its 1 m/s spanwise study cannot
+be closed at 80 steps: the lift (21.199, 21.201, 21.238 mN at 16/32/64) grows in its second difference, so
+:func:`_study_runs` adds 128 panels, which 80 steps do not resolve in time (window standard errors 0.015 mN against
+0.001 at 16; thrust -4.345, -4.454, -4.482, -4.378 mN, power 76.81, 77.85, 78.20, 78.05 mW), and the thrust's order
+(-1.9) and the power's bound (3 x the 16-32 difference, 4.1 %) fail. Over 16/32/64 alone the thrust converges at order
+1.98 (error 0.7 % of |F|) and the power at 1.56 (2.1 %). So a spanwise study past 64 panels needs its steps refined
+with the strips; the default stays 10 until one is run. The span_spacing option (``UVLMModel``) was measured on the
+way: clustering at the tip only or uniform strips move the lift more than the default cosine.
+
 The rest of this text is the record of the studies before session 11, at a 1-wingbeat wake convected
 with the segments' own cores, where the spanwise hover, the 1 m/s wake bound and the 1 m/s steps did not converge.
 
@@ -282,6 +294,12 @@ DEFAULT_STEPS_PER_WINGBEAT = 40
 #: The single-wing studies (:func:`_single_wing_mesh_case`) keep the run's steps: one wing alone is periodic at 40 steps
 #: through 80 panels (to 0.005 mN, session 12).
 SPANWISE_STUDY_STEPS_FACTOR = 2
+#: Spanwise panels per wing of every quick-mode study (steps, wake bound, chordwise; the spanwise studies start at half
+#: of it), fixed so that the quick run's cost does not follow the model default: with a 16-panel default (a trial,
+#: session 14) a step costs 2.3 x as much (tethered hover, 40 steps, 8 wingbeats: 7 s against 3 s) and ``fwmav
+#: validate --quick`` took 95 s instead of 55 s on 2 workers, where issue 2 asks for under a minute. Quick mode checks
+#: that every study runs and orders; the full run judges the defaults.
+QUICK_N_SPAN = 10
 #: Wingbeats of starting transient left out of every convergence mean (as in the trim's settling window): at the
 #: defaults (2-wingbeat wake, combined core) the wingbeat-mean lift from wingbeat 4 on stays within 0.3 % of its later
 #: mean in hover (16.98, 17.05, 16.95, 17.05, 16.98, 17.00 mN, a decaying period-2 swing) and 0.1 % at 1 m/s (21.17,
@@ -304,6 +322,9 @@ MIN_ORDER = 0.5
 #: convection, BDF2 dΓ/dt, lumped-vortex lattice); an apparent order above it (a near-cancellation of differences)
 #: would understate the error (Roache 1998, "Verification and Validation in Computational Science", §5.9).
 MAX_ORDER = 2.0
+#: Issue 2's bound on the estimated discretisation error of the cycle-mean lift and thrust at the defaults (the
+#: positive power is held to it too).
+ERROR_TOLERANCE = 0.03
 
 
 class CycleMeans(NamedTuple):
@@ -499,7 +520,12 @@ def _study_runs(levels: list, run: Callable[[object], CycleMeans], quick: bool) 
     :func:`_convergence_results` takes the order and the Richardson value from the three finest and judges the
     default against them (Eça & Hoekstra 2014 ask for more than three grids for this reason: the coarsest of a
     triplet often lies outside the asymptotic range). Quick mode keeps three levels: it is coarse by design. Measured
-    (session 12): only the hover wake-bound study adds a level, 2/4/8/16 wingbeats."""
+    (session 12): only the hover wake-bound study adds a level, 2/4/8/16 wingbeats. With 16 spanwise panels (a trial
+    default, session 14) the 1 m/s spanwise study added one too: its lift, 21.199, 21.201, 21.238 mN at 16/32/64
+    panels (80 steps), grows by 0.002 mN (within the sampling noise) then 0.038 mN, so 128 panels ran at 80 steps
+    (45 min), and they were not resolved in time: the window's standard errors grew to 0.015 mN in lift and thrust
+    (0.001 and 0.006 at 16) and the thrust turned back from -4.482 to -4.378 mN, as 40 panels did at 40 steps (see
+    :data:`SPANWISE_STUDY_STEPS_FACTOR`)."""
     runs = [run(x) for x in levels]
     lift = ConvergenceEstimate.of([r.lift for r in runs], standard_errors=[r.lift_se for r in runs])
     v = lift.values
@@ -584,7 +610,7 @@ def _convergence_results(
                 f"{what}: error at {at} / {rel} ({kind} + {SAMPLING_FACTOR:g} SE)",
                 0.0,
                 est.error_of(getattr(d, what), getattr(d, f"{what}_se"), scale),
-                0.03,
+                ERROR_TOLERANCE,
                 "absolute",
                 f"{source}: at the defaults the estimated discretisation error is below 3 % ({values_text})"
                 + ("" if est.monotone else "; not monotone: Eca & Hoekstra 2014 bound"),
@@ -607,7 +633,8 @@ def _steps_case(speed: float, quick: bool, name: str) -> list[CaseResult]:
     default = DEFAULT_STEPS_PER_WINGBEAT // 4 if quick else DEFAULT_STEPS_PER_WINGBEAT
     levels = [default, 2 * default, 4 * default]
     wingbeats = TRANSIENT_WINGBEATS + (WINDOW_WINGBEATS_QUICK if quick else WINDOW_WINGBEATS)
-    levels, runs = _study_runs(levels, lambda n: hawkmoth_cycle_means(speed, n, wingbeats), quick)
+    mesh = {"n_span": QUICK_N_SPAN} if quick else {}
+    levels, runs = _study_runs(levels, lambda n: hawkmoth_cycle_means(speed, n, wingbeats, **mesh), quick)
     return _convergence_results(name, "steps/wingbeat", levels, 0, runs)
 
 
@@ -620,7 +647,10 @@ def _wake_case(speed: float, quick: bool, name: str) -> list[CaseResult]:
     # long windows: with the segment core the longer wakes were chaotic (wingbeat scatter up to 5 % at 1 m/s); with
     # the combined core they are periodic to 0.1 %, and the window costs little next to the 8-wingbeat wake itself
     wingbeats = TRANSIENT_WINGBEATS + (WINDOW_WINGBEATS_QUICK + 1 if quick else CHAOTIC_WINDOW_WINGBEATS)
-    levels, runs = _study_runs(levels, lambda w: hawkmoth_cycle_means(speed, steps, wingbeats, wake_wingbeats=w), quick)
+    mesh = {"n_span": QUICK_N_SPAN} if quick else {}
+    levels, runs = _study_runs(
+        levels, lambda w: hawkmoth_cycle_means(speed, steps, wingbeats, wake_wingbeats=w, **mesh), quick
+    )
     return _convergence_results(name, "wake bound (wingbeats)", levels, 0, runs)
 
 
@@ -632,12 +662,17 @@ def _mesh_case(speed: float, quick: bool, name: str) -> list[CaseResult]:
     o = UVLMModel().options
     steps = DEFAULT_STEPS_PER_WINGBEAT // 2 if quick else DEFAULT_STEPS_PER_WINGBEAT
     wingbeats = TRANSIENT_WINGBEATS + (WINDOW_WINGBEATS_QUICK if quick else WINDOW_WINGBEATS)
+    # quick: one level below the (quick) mesh in the parameter studied, the other at the quick mesh
+    quick_mesh = {"n_chord": o["n_chord"], "n_span": QUICK_N_SPAN}
     out = []
     for key, key_steps in (("n_chord", steps), ("n_span", SPANWISE_STUDY_STEPS_FACTOR * steps)):
-        default = o[key] // 2 if quick else o[key]
+        default = quick_mesh[key] // 2 if quick else o[key]
         levels = [default, 2 * default, 4 * default]
+        mesh = quick_mesh if quick else {}
         levels, runs = _study_runs(
-            levels, lambda n, key=key, s=key_steps: hawkmoth_cycle_means(speed, s, wingbeats, **{key: n}), quick
+            levels,
+            lambda n, key=key, s=key_steps, mesh=mesh: hawkmoth_cycle_means(speed, s, wingbeats, **{**mesh, key: n}),
+            quick,
         )
         condition = "" if key_steps == steps else f" at {key_steps} steps/wingbeat"
         out += _convergence_results(name, key, levels, 0, runs, condition=condition)
@@ -652,9 +687,10 @@ def _single_wing_mesh_case(speed: float, quick: bool, name: str, quick_steps: in
     o = UVLMModel().options
     steps = quick_steps if quick else DEFAULT_STEPS_PER_WINGBEAT
     wingbeats = TRANSIENT_WINGBEATS + (WINDOW_WINGBEATS_QUICK if quick else WINDOW_WINGBEATS)
-    # one wing costs a quarter of the pair: quick keeps the default levels (5 spanwise panels lie outside the
+    # one wing costs a quarter of the pair: quick keeps the quick mesh's levels (5 spanwise panels lie outside the
     # asymptotic range) and shortens the steps and the window
-    levels = [o["n_span"], 2 * o["n_span"], 4 * o["n_span"]]
+    base = QUICK_N_SPAN if quick else o["n_span"]
+    levels = [base, 2 * base, 4 * base]
     runs = [hawkmoth_cycle_means(speed, steps, wingbeats, single_wing=True, n_span=n) for n in levels]
     # lift and thrust: the single wing tells whether the pair's spanwise trend is the wings' interaction; its power
     # is not part of that question (at 1 m/s, quick, 10/20/40 panels: not monotone, bound 5.0 %, 2026-12-14)

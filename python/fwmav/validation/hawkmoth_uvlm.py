@@ -56,16 +56,16 @@ the differences shrink faster (1.35, 0.82, 0.15 mW) and the default's error agai
 spanwise panels put the power about 3 % low at 1 m/s.
 
 A 16-panel spanwise default (session 14, the full ``fwmav validate`` at it, 92 min on 2 workers). The finest runs put
-the 1 m/s power of 10 panels about 3 % low and of 16 panels 1.6-1.8 % low (76.81 mW against 78.20, 78.17, 78.05 mW at 64, 80,
-128 panels), and the 16-panel step, wake and chordwise studies and the hover spanwise study pass (hover spanwise lift
-16.91, 16.80, 16.80 mN at 16/32/64, 1.0 %; power 74.81, 75.20, 75.29 mW, 0.7 %). But its 1 m/s spanwise study cannot
-be closed at 80 steps: the lift (21.199, 21.201, 21.238 mN at 16/32/64) grows in its second difference, so
+the 1 m/s power of 10 panels about 3 % low and of 16 panels 1.6-1.8 % low (76.81 mW against 78.20, 78.17, 78.05 mW at
+64, 80, 128 panels), and the 16-panel step, wake and chordwise studies and the hover spanwise study pass (hover spanwise
+lift 16.91, 16.80, 16.80 mN at 16/32/64, 1.0 %; power 74.81, 75.20, 75.29 mW, 0.7 %). But its 1 m/s spanwise study
+cannot be closed at 80 steps: the lift (21.199, 21.201, 21.238 mN at 16/32/64) grows in its second difference, so
 :func:`_study_runs` adds 128 panels, which 80 steps do not resolve in time (window standard errors 0.015 mN against
 0.001 at 16; thrust -4.345, -4.454, -4.482, -4.378 mN, power 76.81, 77.85, 78.20, 78.05 mW), and the thrust's order
 (-1.9) and the power's bound (3 x the 16-32 difference, 4.1 %) fail. Over 16/32/64 alone the thrust converges at order
-1.98 (error 0.7 % of |F|) and the power at 1.56 (2.1 %). So a spanwise study past 64 panels needs its steps refined
-with the strips; the default stays 10 until one is run. The span_spacing option (``UVLMModel``) was measured on the
-way: clustering at the tip only or uniform strips move the lift more than the default cosine.
+1.98 (error 0.7 % of |F|) and the power at 1.56 (2.1 %). So a spanwise study past 64 panels needs its steps refined with
+the strips; the default stays 10 until one is run. The span_spacing option (``UVLMModel``) was measured on the way:
+clustering at the tip only or uniform strips move the lift more than the default cosine.
 
 The rest of this text is the record of the studies before session 11, at a 1-wingbeat wake convected
 with the segments' own cores, where the spanwise hover, the 1 m/s wake bound and the 1 m/s steps did not converge.

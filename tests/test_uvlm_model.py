@@ -299,8 +299,8 @@ def _symmetric_hover_lift(option: str, values: tuple[str, ...], mesh: dict, step
 
 
 def test_span_spacing_option_meshes_the_wing_with_the_named_spacing() -> None:
-    # the default clusters the panels at root and tip; the other spacings are study options (the default 16 panels
-    # were chosen with the cosine family, fwmav validate convergence_mesh)
+    # the default clusters the panels at root and tip; the other spacings are study options (the default mesh was
+    # chosen with the cosine family, fwmav validate convergence_mesh)
     v = hawkmoth()
     pf = v.planform
     widths = {}

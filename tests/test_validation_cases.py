@@ -120,7 +120,7 @@ def test_spanwise_study_runs_at_the_finer_step(monkeypatch: pytest.MonkeyPatch) 
 
     def cycle_means(speed, steps, wingbeats, **options):
         asked.append((options, steps))
-        n = options.get("n_chord", 8) * options.get("n_span", 16)
+        n = options.get("n_chord", 8) * options.get("n_span", 10)
         return _means(17.0 + 1.0 / n)  # converging at first order in either parameter
 
     monkeypatch.setattr(h, "hawkmoth_cycle_means", cycle_means)

@@ -628,12 +628,18 @@ def _convergence_results(
     return out
 
 
+def _study_mesh(quick: bool) -> dict[str, int]:
+    """The mesh options every hawkmoth study holds apart from its own parameter: :data:`QUICK_N_SPAN` spanwise panels
+    in quick mode, none (the model defaults) in the full run."""
+    return {"n_span": QUICK_N_SPAN} if quick else {}
+
+
 def _steps_case(speed: float, quick: bool, name: str) -> list[CaseResult]:
     # quick: two levels coarser (10/20/40), the finest level being the cost of the whole study
     default = DEFAULT_STEPS_PER_WINGBEAT // 4 if quick else DEFAULT_STEPS_PER_WINGBEAT
     levels = [default, 2 * default, 4 * default]
     wingbeats = TRANSIENT_WINGBEATS + (WINDOW_WINGBEATS_QUICK if quick else WINDOW_WINGBEATS)
-    mesh = {"n_span": QUICK_N_SPAN} if quick else {}
+    mesh = _study_mesh(quick)
     levels, runs = _study_runs(levels, lambda n: hawkmoth_cycle_means(speed, n, wingbeats, **mesh), quick)
     return _convergence_results(name, "steps/wingbeat", levels, 0, runs)
 
@@ -647,7 +653,7 @@ def _wake_case(speed: float, quick: bool, name: str) -> list[CaseResult]:
     # long windows: with the segment core the longer wakes were chaotic (wingbeat scatter up to 5 % at 1 m/s); with
     # the combined core they are periodic to 0.1 %, and the window costs little next to the 8-wingbeat wake itself
     wingbeats = TRANSIENT_WINGBEATS + (WINDOW_WINGBEATS_QUICK + 1 if quick else CHAOTIC_WINDOW_WINGBEATS)
-    mesh = {"n_span": QUICK_N_SPAN} if quick else {}
+    mesh = _study_mesh(quick)
     levels, runs = _study_runs(
         levels, lambda w: hawkmoth_cycle_means(speed, steps, wingbeats, wake_wingbeats=w, **mesh), quick
     )
@@ -662,13 +668,13 @@ def _mesh_case(speed: float, quick: bool, name: str) -> list[CaseResult]:
     o = UVLMModel().options
     steps = DEFAULT_STEPS_PER_WINGBEAT // 2 if quick else DEFAULT_STEPS_PER_WINGBEAT
     wingbeats = TRANSIENT_WINGBEATS + (WINDOW_WINGBEATS_QUICK if quick else WINDOW_WINGBEATS)
-    # quick: one level below the (quick) mesh in the parameter studied, the other at the quick mesh
-    quick_mesh = {"n_chord": o["n_chord"], "n_span": QUICK_N_SPAN}
+    # quick: one level below the quick mesh in the parameter studied, the other parameter at the quick mesh
+    base = {**o, **_study_mesh(quick)}
+    mesh = {key: base[key] for key in ("n_chord", "n_span")} if quick else {}
     out = []
     for key, key_steps in (("n_chord", steps), ("n_span", SPANWISE_STUDY_STEPS_FACTOR * steps)):
-        default = quick_mesh[key] // 2 if quick else o[key]
+        default = base[key] // 2 if quick else o[key]
         levels = [default, 2 * default, 4 * default]
-        mesh = quick_mesh if quick else {}
         levels, runs = _study_runs(
             levels,
             lambda n, key=key, s=key_steps, mesh=mesh: hawkmoth_cycle_means(speed, s, wingbeats, **{**mesh, key: n}),
@@ -689,7 +695,7 @@ def _single_wing_mesh_case(speed: float, quick: bool, name: str, quick_steps: in
     wingbeats = TRANSIENT_WINGBEATS + (WINDOW_WINGBEATS_QUICK if quick else WINDOW_WINGBEATS)
     # one wing costs a quarter of the pair: quick keeps the quick mesh's levels (5 spanwise panels lie outside the
     # asymptotic range) and shortens the steps and the window
-    base = QUICK_N_SPAN if quick else o["n_span"]
+    base = {**o, **_study_mesh(quick)}["n_span"]
     levels = [base, 2 * base, 4 * base]
     runs = [hawkmoth_cycle_means(speed, steps, wingbeats, single_wing=True, n_span=n) for n in levels]
     # lift and thrust: the single wing tells whether the pair's spanwise trend is the wings' interaction; its power

@@ -125,3 +125,42 @@ def test_workers_run_with_one_blas_thread_unless_the_user_says_otherwise(monkeyp
     run_local(toys.blas_threads, [("x=1.0", {"x": 1.0})], ["x"], seen.append, workers=1)
     assert [o.result["openblas"] for o in seen] == [user_setting or "1"]
     assert os.environ.get("OPENBLAS_NUM_THREADS") == user_setting  # this process's environment is restored
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads process states from /proc")
+def test_workers_exit_when_their_parent_is_killed(tmp_path):
+    # a parent killed without stopping its pool (SIGKILL: no handler runs) must not leave its workers behind
+    import os
+    import subprocess
+    import time
+
+    pid_file, err_file = tmp_path / "pids", tmp_path / "stderr"
+    script = (
+        "import os, pathlib, signal, sys, time\n"
+        "from fwmav.parallel import _new_pool\n"
+        "pool = _new_pool(2)\n"
+        "busy = [pool.submit(time.sleep, 120.0) for _ in range(2)]\n"
+        "time.sleep(1.0)\n"
+        "pathlib.Path(sys.argv[1]).write_text(' '.join(str(p) for p in pool._processes))\n"
+        "os.kill(os.getpid(), signal.SIGKILL)\n"
+    )
+    # the workers inherit the parent's output: files, so that no pipe waits for them
+    with err_file.open("w") as err:
+        subprocess.run([sys.executable, "-c", script, str(pid_file)], stdout=subprocess.DEVNULL, stderr=err, timeout=60)
+    pids = [int(p) for p in pid_file.read_text().split()]
+    assert len(pids) == 2, err_file.read_text()
+
+    def alive(pid: int) -> bool:
+        try:
+            state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+        except (FileNotFoundError, ProcessLookupError):
+            return False
+        return state != "Z"
+
+    deadline = time.monotonic() + 30.0
+    while any(alive(p) for p in pids) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    left = [p for p in pids if alive(p)]
+    for p in left:
+        os.kill(p, 9)
+    assert not left, f"workers {left} outlived their killed parent"

@@ -16,21 +16,21 @@ KNOWN_DEVIATIONS = {
     "(lift_slope_elliptic_medan), as it does the exact circular wing to 0.3 % (lift_slope_circular): the formula's "
     "error, not the lattice's",
     "convergence_steps_hover": "quick (10/20/40 steps): the 10-step level lies outside the asymptotic range (18.01,"
-    " 17.11, 17.01 mN, Richardson error at 10 steps 6.5 %); the full study at the default (40/80/160: 17.00, 17.04,"
-    " 17.10 mN) puts the error at 40 steps at 1.2 %",
+    " 17.11, 17.01 mN, Richardson error at 10 steps 6.5 %); the full study at the default (8 x 16 panels, 40/80/160:"
+    " 16.87, 16.91, 16.96 mN) puts the error at 40 steps at 1.1 %",
     "convergence_steps_forward": "quick (10/20/40: lift 20.48, 20.83, 21.19 mN, differences not shrinking: 6.6 %, "
-    "thrust 8.6 % of |F|); the full study at the default (40/80/160: 21.19, 21.31, 21.39 mN, order 0.67) puts the "
-    "error at 40 steps at 1.6 % (thrust 0.7 %)",
+    "thrust 8.6 % of |F|); the full study at the default (8 x 16 panels, 40/80/160: 21.08, 21.20, 21.27 mN, order "
+    "0.65) puts the error at 40 steps at 1.6 % (thrust 0.8 %)",
     "convergence_mesh_hover": "quick, one level below the defaults: chordwise 4/8/16 (16.72, 17.11, 17.23 mN) error "
     "3.5 % at 4 panels, spanwise 5/10/20 at 40 steps (17.85, 17.01, 16.78 mN) 7.5 % at 5; the full study at the "
-    "defaults: chordwise 8/16/32 1.4 %, spanwise 10/20/40 at 80 steps (17.04, 16.85, 16.78 mN, order 1.45) 2.0 %",
+    "defaults (8 x 16 panels): chordwise 8/16/32 1.5 %, spanwise 16/32/64 at 80 steps (16.91, 16.80, 16.80 mN) 1.0 %",
     "convergence_mesh_forward": "quick, one level below the defaults: chordwise lift 3.8 % at 4 panels, spanwise "
-    "5/10/20 at 40 steps lift 3.6 %, thrust 5.8 % of |F|, power 7.3 %; the full study at the defaults has every lift "
-    "and thrust error within 1.9 % (spanwise at 80 steps, where every level is periodic: thrust -4.14, -4.40, -4.48 "
-    "mN, order 1.87, 1.7 % of |F|), but its spanwise power (75.85, 77.19, 78.02 mW, order 0.71) is 4.6 % at 10 "
-    "panels: open",
+    "5/10/20 at 40 steps lift 3.6 %, thrust 5.8 % of |F|, power 7.3 %; the full study at the defaults (8 x 16 "
+    "panels) has every error within 2.1 % (spanwise 16/32/64 at 80 steps: thrust -4.34, -4.45, -4.48 mN, order 1.98, "
+    "0.7 % of |F|; power 76.81, 77.85, 78.20 mW, order 1.56, 2.1 %)",
     "convergence_mesh_single_wing": "quick (20 steps, wingbeats 4-5): 17.59, 17.45, 17.37 mN at 10/20/40 panels, "
-    "order 0.84, Richardson 3.1 %; the full study (40 steps, wingbeats 4-8: 17.72, 17.54, 17.53 mN) 1.5 %",
+    "order 0.84, Richardson 3.1 %; the full study (16/32/64 panels, 40 steps, wingbeats 4-8: 17.58, 17.54, 17.56 "
+    "mN, within the sampling noise) 1.2 %",
 }
 
 
@@ -110,6 +110,27 @@ def test_study_adds_a_fourth_level_when_the_differences_grow() -> None:
     assert _study_runs([2, 4, 8], run, quick=False)[0] == [2, 4, 8]
     lift.update({2: 17.0, 4: 16.99})
     assert _study_runs([2, 4, 8], lambda x: _means(lift[x], se=1.0), quick=False)[0] == [2, 4, 8]
+
+
+def test_an_order_needs_both_differences_above_the_sampling_noise() -> None:
+    from fwmav.validation.hawkmoth_uvlm import NON_MONOTONE_FACTOR, SAMPLING_FACTOR, _convergence_results, _study_runs
+
+    # differences 0.001 (within the noise, 2 x hypot(0.01, 0.01) = 0.028) then 0.099: the growth is not observable
+    lift = {2: 17.0, 4: 17.001, 8: 17.1, 16: 17.2}
+    levels, runs = _study_runs([2, 4, 8], lambda x: _means(lift[x], se=0.01), quick=False)
+    assert levels == [2, 4, 8]
+    rows = _convergence_results("c", "n_span", levels, 0, runs)
+    assert not [r for r in rows if r.quantity.startswith("lift: observed order")]
+    error = next(r for r in rows if r.quantity.startswith("lift: error"))
+    assert "a difference within the sampling noise, no order observable" in error.quantity
+    assert "apparent order -6.63" in error.note
+    # the error still bounds the default: 3 x the largest difference plus the sampling
+    assert abs(error.computed - (NON_MONOTONE_FACTOR * 0.099 + SAMPLING_FACTOR * 0.01) / 17.0) < 1e-9
+    # both differences above the noise and growing: the fourth level runs, and the order is shown
+    levels, runs = _study_runs([2, 4, 8], lambda x: _means(lift[x] + (0.05 if x == 2 else 0.0), se=0.01), quick=False)
+    assert levels == [2, 4, 8, 16]
+    rows = _convergence_results("c", "n_span", levels, 0, runs)
+    assert [r for r in rows if r.quantity.startswith("lift: observed order")]
 
 
 def test_spanwise_study_runs_at_the_finer_step(monkeypatch: pytest.MonkeyPatch) -> None:

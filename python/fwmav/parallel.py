@@ -20,7 +20,8 @@ Local backend (:func:`run_local`)
     future's lock held (``concurrent.futures.wait`` acquires them one by one in a context manager's
     ``__enter__``, whose ``__exit__`` does not run if it is interrupted), and the pool's management thread,
     which the interpreter joins at exit, would then wait on it for ever. A SIGINT that is ignored when the
-    backend starts (``nohup ... &``) stays ignored.
+    backend starts (``nohup ... &``) stays ignored. A parent killed outright (SIGKILL, SIGTERM) takes its workers
+    with it: each watches the parent's sentinel and exits (:func:`_init_worker`).
 
     A worker that dies (killed by a signal, out of memory, a crash in native code) breaks the pool
     (:class:`~concurrent.futures.process.BrokenProcessPool`): every point in flight at that moment is a
@@ -45,6 +46,7 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import multiprocessing as mp
+import multiprocessing.connection
 import os
 import pickle
 import signal
@@ -153,8 +155,29 @@ def default_workers() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-def _ignore_sigint() -> None:
+def _init_worker() -> None:
+    """Initialiser of every local worker: ignore SIGINT (the parent handles Ctrl-C), and exit when the parent does.
+
+    A parent that dies without stopping its pool (SIGKILL, SIGTERM, the out-of-memory killer) would otherwise leave
+    its workers blocked on the pool's call queue for ever, each holding its memory (measured, session 15: both
+    workers still alive minutes after the parent was killed by either signal). A daemon thread waits on the
+    parent's sentinel (``multiprocessing.parent_process()``, ready once the parent has exited) and ends the worker:
+    whatever point it was computing is lost with the parent, and every finished one was committed by it."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    parent = mp.parent_process()
+    if parent is not None:
+        threading.Thread(
+            target=_exit_with_parent, args=(parent.sentinel,), name="fwmav-parent-watch", daemon=True
+        ).start()
+
+
+#: Exit status of a worker whose parent has gone (:func:`_init_worker`).
+ORPHANED_WORKER_EXIT_STATUS = 3
+
+
+def _exit_with_parent(sentinel: int) -> None:
+    mp.connection.wait([sentinel])
+    os._exit(ORPHANED_WORKER_EXIT_STATUS)
 
 
 @contextmanager
@@ -209,7 +232,7 @@ def worker_environment() -> Iterator[None]:
 
 
 def _new_pool(n: int) -> cf.ProcessPoolExecutor:
-    return cf.ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("spawn"), initializer=_ignore_sigint)
+    return cf.ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("spawn"), initializer=_init_worker)
 
 
 def _stop_pool(pool: cf.ProcessPoolExecutor) -> None:

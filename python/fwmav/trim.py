@@ -92,7 +92,8 @@ wake's core, ``cross_surface_core``, session 8: 23.84 Hz, -99.4 deg, -25.8 deg, 
 and at 20 spanwise panels 24.00 Hz, -97.9 deg, -23.0 deg, 60.6 mW, where with the guard core the first tethered run
 of the search's Jacobian blew up and the trim failed; at the defaults of session 11, a 2-wingbeat wake convected
 with the combined core: 24.03 Hz, -98.9 deg, -25.9 deg, 58.8 mW, 0.89 of the hover's 66.2 mW at 24.97 Hz, 15.9 s
-in ``fwmav design``), like
+in ``fwmav design``; at those of session 15, 16 spanwise panels: 24.15 Hz, -97.7 deg, -23.7 deg, 60.8 mW, 0.91 of
+the hover's 67.2 mW at 25.06 Hz, 8 iterations, 41 runs, 128 UVLM wingbeats, 33.9 s), like
 the quasi-steady hover-set trim: the power is a valid cruise trim's, the attitude is not a hawkmoth's.
 ``'least-change'`` keeps the anchored solve on the wake model; the quasi-steady model always uses it.
 
@@ -121,7 +122,9 @@ wings' put-back at the core radius (2026-12-14) it was 24.37 Hz, 38.03 deg, 61.7
 the wake passing through the wings 24.39 Hz, 38.03 deg, 61.8 mW (7 runs, 41 UVLM wingbeats). At the defaults of
 session 11 (a 2-wingbeat wake convected with the combined core) the hover wake swings with a decaying period of two
 wingbeats: σ = 0.0034, 0.0027, 0.0012, F_x and F_z scatter-limited (0.0024, 0.0019), and the hover trim is 24.97 Hz,
-37.96 deg, 66.2 mW (4 Newton steps, 8 runs, 52 UVLM wingbeats, 31 s).
+37.96 deg, 66.2 mW (4 Newton steps, 8 runs, 52 UVLM wingbeats, 31 s). At those of session 15 (8 x 16 panels): σ =
+0.0025, 0.0011, 0.0017, F_x and M_y scatter-limited (0.0017, 0.0012), 25.06 Hz, 37.99 deg, 67.2 mW (4 Newton steps,
+8 runs, 52 UVLM wingbeats, 24.6 s).
 The Newton runs' own target (1e-3 on a 2-wingbeat mean) is then below what such a mean resolves, and their residual
 is not smooth at that level (jumps from the wake's discrete corrections, :data:`MIN_TRIM_STEPS_PER_WINGBEAT`): when
 Newton stalls (no decrease with a fresh Jacobian, or the iteration limit) with every criterion of its last run

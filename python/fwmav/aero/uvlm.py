@@ -60,7 +60,7 @@ SPAN_SPACINGS = ("cosine", "half-cosine-tip", "uniform")
 class UVLMModel(AeroModel):
     """UVLM wings (+ optional panel body).
 
-    The defaults (session 11): 8 x 10 panels per wing, 40 steps per wingbeat (the flight loop's), a 2-wingbeat wake
+    The defaults (session 15): 8 x 16 panels per wing, 40 steps per wingbeat (the flight loop's), a 2-wingbeat wake
     convected with the combined core (``convection_core``), initial core 0.2 mean chords growing with age. What
     ``fwmav validate convergence`` measures at them (the tethered hawkmoth, wings only, means over wingbeats 4-8,
     4-24 in the wake study; levels default x 1, 2, 4, the spanwise ones at 80 steps; lift, thrust against |F|, and
@@ -69,31 +69,40 @@ class UVLMModel(AeroModel):
     ==================  ===================================  =================================================
     study               hover lift (mN) / error              1 m/s lift (mN) / error
     ==================  ===================================  =================================================
-    steps 40/80/160     17.00, 17.04, 17.10 / 1.2 %          21.19, 21.31, 21.39 / 1.6 % (thrust 0.7 %)
-    wake 2/4/8(/16) wb  17.00, 16.98, 16.88, 16.83 / 1.2 %   21.19, 21.41, 21.54 / 2.5 % (thrust 1.4 %)
-    chordwise 8/16/32   17.00, 17.12, 17.16 / 1.4 %          21.19, 21.31, 21.36 / 1.1 % (thrust 0.4 %)
-    spanwise 10/20/40   17.04, 16.85, 16.78 / 2.0 %          21.31, 21.18, 21.20 / 1.8 % (thrust 1.7 %)
+    steps 40/80/160     16.87, 16.91, 16.96 / 1.1 %          21.08, 21.20, 21.27 / 1.6 % (thrust 0.8 %)
+    wake 2/4/8(/16) wb  16.88, 16.83, 16.73, 16.64 / 1.7 %   21.09, 21.22, 21.34 / 2.0 % (thrust 1.6 %)
+    chordwise 8/16/32   16.87, 17.01, 17.06 / 1.5 %          21.08, 21.23, 21.28 / 1.2 % (thrust 0.4 %)
+    spanwise 16/32/64   16.91, 16.80, 16.80 / 1.0 %          21.20, 21.20, 21.24 / 0.5 % (thrust 0.7 %)
     ==================  ===================================  =================================================
 
-    The hover wake study runs a fourth level (16 wingbeats, session 12): 2 and 4 wingbeats lie outside the
-    asymptotic range (their difference is smaller than the next), 4/8/16 converge at order 1.23, and the error at 2
-    wingbeats against their Richardson value is 1.2 %. Every lift and thrust error is below issue 2's 3 %. The
-    positive power converges within 1.7 % in every study but the spanwise one at 1 m/s (75.85, 77.19, 78.02 mW at
-    10/20/40 panels, order 0.71: 4.6 %; about 3 % against 20/40/80 panels, so the default mesh puts the 1 m/s power
-    about 3 % low). The spanwise studies run at 80 steps per wingbeat (session 13): at 40 steps the pair's 1 m/s
-    flow is periodic at 10 and 20 panels but not from 40 (a +-0.1 mN thrust oscillation at 40 panels, bursts to
-    -2.65 mN at 80), and at 80 steps it is periodic at every level. At 40 steps the trailing edge moves up to 2.4
-    core radii per step, so the shed lines do not overlap; the default's coarse strips smooth that, finer strips do
-    not. So from 40 spanwise panels, run at least 80 steps per wingbeat. (Session 12 read the oscillation as the
-    0.2-chord core being too small, since a 0.3-chord core removes it at 40 steps but moves the lift by 7-9 %; the
-    measurements are in :mod:`fwmav.validation.hawkmoth_uvlm`). The figures quoted below for single options
-    were measured at the defaults before session 11 (a 1-wingbeat wake convected with the segments' own cores)
+    Every lift and thrust error is below issue 2's 3 %, and so is the positive power's, which the design's energy per
+    altitude integrates: at most 1.2 % but spanwise at 1 m/s, 2.1 % there (76.81, 77.85, 78.20 mW at 16/32/64 panels,
+    order 1.56). The hover wake study runs a fourth level (16 wingbeats, session 12): 2 and 4 wingbeats lie outside
+    the asymptotic range (their difference is smaller than the next), and the error at 2 wingbeats is judged against
+    4/8/16. The spanwise studies run at 80 steps per wingbeat (session 13): at 40 steps the pair's 1 m/s flow is
+    periodic at 10 and 20 panels but not from 40 (a +-0.1 mN thrust oscillation at 40 panels, bursts to -2.65 mN at
+    80), and at 80 steps it is periodic up to 80 panels. At 40 steps the trailing edge moves up to 2.4 core radii per
+    step, so the shed lines do not overlap; coarse strips smooth that, finer strips do not. So from 40 spanwise
+    panels, run at least 80 steps per wingbeat, and from 128, more (at 80 steps the window's standard errors grew
+    to 15 times those at 16 panels, session 14).
+
+    Why 16 spanwise panels (session 15; 10 from session 11 to 14). At 10 the 1 m/s power was the one study over 3 %:
+    75.85, 77.19, 78.02 mW at 10/20/40 panels, order 0.71, 4.6 %; against the finest runs (78.20, 78.17, 78.05 mW at
+    64, 80, 128 panels) 10 panels put it about 3 % low and 16 panels 1.6-1.8 %. A step at 16 costs 2.3 x one at 10
+    (tethered hover, 40 steps, 8 wingbeats: 7 s against 3 s). The 10-panel table (session 11): steps 17.00, 17.04,
+    17.10 mN (1.2 %) and 21.19, 21.31, 21.39 mN (1.6 %); wake 17.00, 16.98, 16.88, 16.83 mN (1.2 %) and 21.19,
+    21.41, 21.54 mN (2.5 %); chordwise 17.00, 17.12, 17.16 mN (1.4 %) and 21.19, 21.31, 21.36 mN (1.1 %); spanwise
+    10/20/40 17.04, 16.85, 16.78 mN (2.0 %) and 21.31, 21.18, 21.20 mN (1.8 %, thrust 1.7 %). ``n_span=10`` gives
+    the older defaults. (Session 12 read the 40-step oscillation as the 0.2-chord core being too small, since a
+    0.3-chord core removes it but moves the lift by 7-9 %; the measurements are in
+    :mod:`fwmav.validation.hawkmoth_uvlm`). The figures quoted below for single options were measured at the
+    defaults before session 11 (a 1-wingbeat wake convected with the segments' own cores, 10 spanwise panels)
     unless they say otherwise; the table's values are what the defaults give now.
 
     Options (all named values):
 
     - ``n_chord``, ``n_span``: panels per wing (chordwise uniform, spanwise cosine-clustered at root and tip).
-      Defaults 8 x 10, chosen by ``fwmav validate convergence_mesh`` (levels default, 2x, 4x; means over wingbeats
+      Defaults 8 x 16, chosen by ``fwmav validate convergence_mesh`` (levels default, 2x, 4x; means over wingbeats
       4-8; the current figures are in the table above, those of this bullet are the segment core's with a
       1-wingbeat wake, whose spanwise failure the combined core removed): at 4 chordwise panels the cycle-mean
       lift is first order with an estimated error of 3.4 % in hover and
@@ -253,7 +262,7 @@ class UVLMModel(AeroModel):
         self,
         *,
         n_chord: int = 8,
-        n_span: int = 10,
+        n_span: int = 16,
         wake: str = "free",
         wake_wingbeats: float = 2.0,
         core_radius_chords: float = 0.20,

@@ -14,8 +14,14 @@ differ from the settled ones by up to 25 %);
 the error is Richardson's (monotone, order >= 0.5, capped at 2) or Eça & Hoekstra's 3 x the largest difference,
 plus two standard errors of the window mean, so that wingbeat-to-wingbeat scatter never passes for convergence.
 
-What they show at the defaults (session 11: 8 x 10 panels, 40 steps, a 2-wingbeat wake convected with the combined
-core, wake nodes passing through the wings; means over wingbeats 4-8): every lift and thrust error below 3 %, the
+What they show at the defaults (session 15: 8 x 16 panels, 40 steps, a 2-wingbeat wake convected with the combined
+core, wake nodes passing through the wings; means over wingbeats 4-8; the table is in
+:class:`fwmav.aero.uvlm.UVLMModel`): every lift, thrust and positive-power error below 3 %, the largest the 1 m/s
+wake bound's lift (2.0 %) and the 1 m/s spanwise power (76.81, 77.85, 78.20 mW at 16/32/64 panels, order 1.56,
+2.1 %). An order is read only from two differences that both exceed their sampling noise
+(:attr:`ConvergenceEstimate.order_observable`; see :func:`_study_runs` for why).
+
+At the defaults of sessions 11-14 (8 x 10 panels, the rest as now): every lift and thrust error below 3 %, the
 spanwise studies run at 80 steps (session 13, :data:`SPANWISE_STUDY_STEPS_FACTOR`); the table is in
 :class:`fwmav.aero.uvlm.UVLMModel`. Steps: hover 17.00,
 17.04, 17.10 mN (1.2 %), 1 m/s 21.19, 21.31, 21.39 mN (order 0.67, 1.6 %); wake 2/4/8 wingbeats: hover 17.00, 16.98,
@@ -64,8 +70,10 @@ cannot be closed at 80 steps: the lift (21.199, 21.201, 21.238 mN at 16/32/64) g
 0.001 at 16; thrust -4.345, -4.454, -4.482, -4.378 mN, power 76.81, 77.85, 78.20, 78.05 mW), and the thrust's order
 (-1.9) and the power's bound (3 x the 16-32 difference, 4.1 %) fail. Over 16/32/64 alone the thrust converges at order
 1.98 (error 0.7 % of |F|) and the power at 1.56 (2.1 %). So a spanwise study past 64 panels needs its steps refined with
-the strips; the default stays 10 until one is run. The span_spacing option (``UVLMModel``) was measured on the way:
-clustering at the tip only or uniform strips move the lift more than the default cosine.
+the strips, and the default stayed 10 in session 14. Session 15 made the order, and the fourth level it calls for, need
+both differences above their noise: the lift's first difference (0.002 mN) is 0.15 of its noise, so the study stays
+at 16/32/64, where it converges, and the default became 16. The span_spacing option (``UVLMModel``) was measured on
+the way: clustering at the tip only or uniform strips move the lift more than the default cosine.
 
 The rest of this text is the record of the studies before session 11, at a 1-wingbeat wake convected
 with the segments' own cores, where the spanwise hover, the 1 m/s wake bound and the 1 m/s steps did not converge.
@@ -461,14 +469,27 @@ class ConvergenceEstimate:
         extrapolated = a3 + d23 / (ratio**p - 1.0) if monotone else math.nan
         return cls((a1, a2, a3), order, monotone, extrapolated, se)
 
-    @property
-    def resolved(self) -> bool:
-        """Whether either difference exceeds twice its sampling noise (else the values agree within their scatter
-        and no order can be observed: a quantity that is zero within noise, such as the hover thrust)."""
+    def _significant(self) -> tuple[bool, bool]:
+        """Whether each difference, a2 - a1 and a3 - a2, exceeds :data:`SAMPLING_FACTOR` times its sampling noise
+        (the two window means' standard errors combined)."""
         v, se = self.values, self.standard_errors
-        return any(
+        return tuple(
             abs(v[i + 1] - v[i]) > SAMPLING_FACTOR * math.hypot(se[i], se[i + 1]) and v[i + 1] != v[i] for i in (0, 1)
         )
+
+    @property
+    def resolved(self) -> bool:
+        """Whether either difference exceeds its sampling noise (else the values agree within their scatter: a
+        quantity that is zero within noise, such as the hover thrust)."""
+        return any(self._significant())
+
+    @property
+    def order_observable(self) -> bool:
+        """Whether both differences exceed their sampling noise, so that their ratio, the observed order, is the
+        discretisation's and not the scatter's. With one difference within the noise the apparent order reads the
+        noise: the 16-panel trial's 1 m/s spanwise lift (session 14) differed by 0.002 mN (0.15 of its noise) then
+        0.038 mN, an apparent order of -4.2 that says only that the first difference is unknown."""
+        return all(self._significant())
 
     def error(self, level: int, scale: float) -> float:
         """Estimated error of solution ``level`` (0, 1, 2) relative to ``scale``: discretisation plus sampling."""
@@ -515,21 +536,26 @@ def convergence_series(
 
 def _study_runs(levels: list, run: Callable[[object], CycleMeans], quick: bool) -> tuple[list, list[CycleMeans]]:
     """Runs of a convergence study at ``levels`` (the default and its refinements by 2 and 4). In the full study, when
-    the lift's two differences do not shrink (and exceed their sampling noise), the default lies outside the
-    asymptotic range, where no order can be observed from these three; a fourth level (refined by 8) is run, and
-    :func:`_convergence_results` takes the order and the Richardson value from the three finest and judges the
-    default against them (Eça & Hoekstra 2014 ask for more than three grids for this reason: the coarsest of a
-    triplet often lies outside the asymptotic range). Quick mode keeps three levels: it is coarse by design. Measured
-    (session 12): only the hover wake-bound study adds a level, 2/4/8/16 wingbeats. With 16 spanwise panels (a trial
-    default, session 14) the 1 m/s spanwise study added one too: its lift, 21.199, 21.201, 21.238 mN at 16/32/64
-    panels (80 steps), grows by 0.002 mN (within the sampling noise) then 0.038 mN, so 128 panels ran at 80 steps
-    (45 min), and they were not resolved in time: the window's standard errors grew to 0.015 mN in lift and thrust
-    (0.001 and 0.006 at 16) and the thrust turned back from -4.482 to -4.378 mN, as 40 panels did at 40 steps (see
-    :data:`SPANWISE_STUDY_STEPS_FACTOR`)."""
+    the lift's two differences do not shrink and both exceed their sampling noise
+    (:attr:`ConvergenceEstimate.order_observable`), the default lies outside the asymptotic range, where no order can
+    be observed from these three; a fourth level (refined by 8) is run, and :func:`_convergence_results` takes the
+    order and the Richardson value from the three finest and judges the default against them (Eça & Hoekstra 2014 ask
+    for more than three grids for this reason: the coarsest of a triplet often lies outside the asymptotic range).
+    Quick mode keeps three levels: it is coarse by design. Measured (session 12): only the hover wake-bound study adds
+    a level, 2/4/8/16 wingbeats (its lift differences are 2.4 and 3.7 times their noise).
+
+    Why both differences (session 15). Until then one difference above the noise was enough, and the 16-panel trial
+    default (session 14) added a level to the 1 m/s spanwise study: its lift, 21.199, 21.201, 21.238 mN at 16/32/64
+    panels (80 steps), grows by 0.002 mN (0.15 of its noise: a difference that is not known) then 0.038 mN, so 128
+    panels ran at 80 steps (45 min), and they were not resolved in time: the window's standard errors grew to 0.015
+    mN in lift and thrust (0.001 and 0.006 at 16) and the thrust turned back from -4.482 to -4.378 mN, as 40 panels
+    did at 40 steps (see :data:`SPANWISE_STUDY_STEPS_FACTOR`). A growth that the noise can hide is not evidence that
+    the default lies outside the asymptotic range; the lift's error there is bounded by 3 x its largest difference
+    (0.5 %) either way."""
     runs = [run(x) for x in levels]
     lift = ConvergenceEstimate.of([r.lift for r in runs], standard_errors=[r.lift_se for r in runs])
     v = lift.values
-    if not quick and lift.resolved and abs(v[2] - v[1]) >= abs(v[1] - v[0]):
+    if not quick and lift.order_observable and abs(v[2] - v[1]) >= abs(v[1] - v[0]):
         levels = [*levels, 2 * levels[-1]]
         runs.append(run(levels[-1]))
     return levels, runs
@@ -588,9 +614,9 @@ def _convergence_results(
         # the power is not in issue 2's list: it is the design's objective (energy per altitude), held to the same
         # 3 %; its order is shown in the text (issue 2 asks the order of lift and thrust)
         source = "the design's energy per altitude (issue 2's 3 %)" if what == "power" else "issue 2"
-        if what == "power":
-            values_text += f", observed order {est.order:.2f}"
-        elif est.resolved:
+        if what == "power" or not est.order_observable:
+            values_text += f", {'observed' if est.order_observable else 'apparent'} order {est.order:.2f}"
+        if what != "power" and est.order_observable:
             out.append(
                 CaseResult(
                     name,
@@ -604,6 +630,8 @@ def _convergence_results(
             )
         if not est.resolved:
             kind += "; differences within the sampling noise, no order observable"
+        elif not est.order_observable:
+            kind += "; a difference within the sampling noise, no order observable"
         out.append(
             CaseResult(
                 name,

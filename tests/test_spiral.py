@@ -16,6 +16,7 @@ from fwmav.control import euler_pitch_rate, euler_yaw_rate, longitudinal_measure
 from fwmav.errors import ConfigError
 from fwmav.frames import R_G_b_from_euler
 from fwmav.spiral import (
+    SpiralResult,
     SpiralSettings,
     design_point,
     fit_circle,
@@ -218,3 +219,55 @@ def test_cli_spiral_from_design_flies_the_folders_model(tmp_path, monkeypatch, c
     assert main(["spiral", "--from-design", str(folder), "--model", "quasi-steady"]) == 2
     err = capsys.readouterr().err
     assert "--model" in err and "'uvlm'" in err and not flown
+
+
+def _result_with_roll(roll: np.ndarray, failure: str | None = None) -> SpiralResult:
+    """A spiral result around a given wingbeat-mean roll history (nothing flown): what the steadiness check reads."""
+    spiral = SimpleNamespace(failure=failure, table={"roll": roll}, history=None)
+    planar = SimpleNamespace(failure=None, table={}, history=None)
+    nan = math.nan
+    return SpiralResult(
+        roll_cmd_rad=math.radians(-10.0),
+        df_hz=4.0,
+        theta_cmd_rad=0.2,
+        model="quasi-steady",
+        hover_frequency_hz=25.0,
+        weight_n=0.0157,
+        spiral=spiral,
+        planar=planar,
+        spiral_steady={"roll_ptp_rad": float(np.ptp(roll[-16:]))},
+        planar_steady={},
+        altitude_gain_m=nan,
+        footprint_m=nan,
+        planar_footprint_m=nan,
+        roll_gains=None,
+        roll_gains_final=None,
+        pitch_gains=None,
+        settings=SpiralSettings(wingbeats=len(roll)),
+        source="test",
+        wall_time_s=0.0,
+    )
+
+
+def test_a_finished_spiral_whose_roll_keeps_swinging_is_not_steady() -> None:
+    from fwmav.report import spiral_rows
+
+    k = np.arange(200)
+    cmd = math.radians(-10.0)
+    settled = cmd + math.radians(0.3) * np.exp(-k / 20.0) * np.sin(k / 3.0)
+    r = _result_with_roll(settled)
+    assert r.ok and r.steady and r.unsteady_reason is None and r.summary()["steady"] is True
+    assert spiral_rows(r.summary())[0][1] == "steady" and "STEADY" in r.report()
+    # a growing swing (as the 16-panel UVLM flew at df 5 Hz, theta_cmd 0.2 rad) that has not crossed the 60 deg
+    # divergence bound: finished, but not steady
+    growing = cmd + math.radians(0.2) * np.exp(k / 40.0) * np.sin(k / 3.5)
+    r = _result_with_roll(growing)
+    assert r.ok and not r.steady and "did not settle" in r.unsteady_reason
+    assert r.summary()["steady"] is False and spiral_rows(r.summary())[0][1].startswith("not steady: the roll")
+    assert "NOT STEADY" in r.report()
+    # a diverged flight is a failure, not an unsteady spiral
+    r = _result_with_roll(growing, failure="diverged at wingbeat 98")
+    assert not r.ok and not r.steady and r.unsteady_reason is None
+    assert spiral_rows(r.summary())[0][1] == "failed: diverged at wingbeat 98"
+    with pytest.raises(ConfigError, match="steady_roll_tolerance"):
+        SpiralSettings(steady_roll_tolerance=0.0)

@@ -552,6 +552,16 @@ def designed_rows(d: Any, rule: str, cruise_power_w: float, power_limit_factor: 
     ]
 
 
+def _spiral_outcome(s: dict[str, Any]) -> str:
+    """'steady', 'not steady: ...' or 'failed: ...' from a spiral summary (one written before session 15 has no
+    'steady' key: it says only that both flights finished)."""
+    if not s.get("ok"):
+        return f"failed: {s.get('failure')}"
+    if "steady" not in s:
+        return "finished (steadiness not recorded)"
+    return "steady" if s["steady"] else f"not steady: {s.get('unsteady_reason')}"
+
+
 def spiral_rows(s: dict[str, Any]) -> list[list[str]]:
     """The spiral against the planar climb (paper Figs. 10-11) from :meth:`fwmav.spiral.SpiralResult.summary`."""
 
@@ -559,7 +569,7 @@ def spiral_rows(s: dict[str, Any]) -> list[list[str]]:
         return _num(s.get(k), fmt, scale)
 
     return [
-        ["outcome", "steady" if s.get("ok") else f"failed: {s.get('failure')}", ""],
+        ["outcome", _spiral_outcome(s), ""],
         ["roll command (deg)", g("roll_cmd_deg", ".1f"), "0"],
         ["Δf (Hz), θ_cmd (deg)", f"{g('df_hz', 'g')}, {g('theta_cmd_deg', '.2f')}", "same"],
         ["steady roll (deg), error (deg)", f"{g('roll_deg_mean', '.3f')}, {g('roll_error_deg', '+.2e')}", "-"],

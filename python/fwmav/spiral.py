@@ -52,6 +52,13 @@ DEFAULT_THETA_CMD_RAD = 0.2
 #: largest roll command accepted (rad): beyond it the vertical share of the lift (cos φ) drops below 0.87 and the
 #: hover-designed roll inputs have no margin (ASSUMED; the paper flies 10°)
 ROLL_CMD_LIMIT = math.radians(30.0)
+#: largest deviation of the wingbeat-mean roll from the command over the steady window for a spiral to be called
+#: steady (rad): a fifth of the paper's 10° command (ASSUMED; the paper's Fig. 9 holds the roll to a fraction of a
+#: degree). Without it a roll oscillation that grows but has not yet crossed ``divergence_roll`` was reported steady:
+#: the 16-panel UVLM at Δf = 5 Hz, θ_cmd = 0.2 rad (session 15) swings to -43° by wingbeat 200 (window max-min 67°);
+#: at Δf = 4 Hz the same slow lateral oscillation grows from +-0.7° to +-1.3° over 200 wingbeats (window max-min
+#: 2.4°), within this bound.
+STEADY_ROLL_TOLERANCE_RAD = math.radians(2.0)
 
 
 @dataclass
@@ -74,6 +81,10 @@ class SpiralSettings:
     divergence_roll: float = field(default=math.radians(60.0), metadata={"doc": "|φ̄ - φ_cmd| meaning diverged"})
     divergence_pitch: float = field(default=math.radians(60.0), metadata={"doc": "|θ̄ - θ_cmd| meaning diverged"})
     divergence_rate: float = field(default=30.0, metadata={"doc": "|ω̄_b| (rad/s) meaning diverged"})
+    steady_roll_tolerance: float = field(
+        default=STEADY_ROLL_TOLERANCE_RAD,
+        metadata={"doc": "largest |φ̄ - φ_cmd| over the window of a steady spiral (rad; STEADY_ROLL_TOLERANCE_RAD)"},
+    )
 
     def __post_init__(self) -> None:
         for name in ("wingbeats", "steps_per_wingbeat", "window", "ramp_wingbeats", "roll_ramp_wingbeats"):
@@ -86,7 +97,7 @@ class SpiralSettings:
         rs = self.roll_start_wingbeat
         if rs is not None and (not isinstance(rs, (int, np.integer)) or isinstance(rs, bool) or rs < 0):
             raise invalid("roll_start_wingbeat", rs, "an integer >= 0 or None")
-        for name in ("divergence_roll", "divergence_pitch", "divergence_rate"):
+        for name in ("divergence_roll", "divergence_pitch", "divergence_rate", "steady_roll_tolerance"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise invalid(name, v, "a number > 0")
@@ -331,7 +342,30 @@ class SpiralResult:
 
     @property
     def ok(self) -> bool:
+        """Both flights finished (no divergence, no solver failure)."""
         return self.spiral.failure is None and self.planar.failure is None
+
+    @property
+    def unsteady_reason(self) -> str | None:
+        """Why a finished spiral is not steady (its wingbeat-mean roll leaves the command by more than
+        :attr:`SpiralSettings.steady_roll_tolerance` within the window), or None."""
+        if not self.ok:
+            return None
+        W, tol = self.settings.window, self.settings.steady_roll_tolerance
+        dev = float(np.max(np.abs(self.spiral.table["roll"][-W:] - self.roll_cmd_rad)))
+        if dev <= tol:
+            return None
+        return (
+            f"the roll did not settle: over the last {W} wingbeats the wingbeat-mean roll leaves the "
+            f"{math.degrees(self.roll_cmd_rad):.1f} deg command by up to {math.degrees(dev):.2f} deg (tolerance "
+            f"{math.degrees(tol):.2f} deg; max-min {math.degrees(self.spiral_steady.get('roll_ptp_rad', math.nan)):.2f}"
+            " deg)"
+        )
+
+    @property
+    def steady(self) -> bool:
+        """Both flights finished and the spiral's roll holds the command over the window."""
+        return self.ok and self.unsteady_reason is None
 
     @property
     def roll_deg_mean(self) -> float:
@@ -368,7 +402,9 @@ class SpiralResult:
             "format": "fwmav-spiral-1",
             "model": self.model,
             "ok": self.ok,
+            "steady": self.steady,
             "failure": self.spiral.failure or self.planar.failure,
+            "unsteady_reason": self.unsteady_reason,
             "roll_cmd_deg": math.degrees(self.roll_cmd_rad),
             "roll_cmd_rad": self.roll_cmd_rad,
             "df_hz": self.df_hz,
@@ -426,7 +462,11 @@ class SpiralResult:
         lines = [
             f"spiral climb ({self.model}): roll command {d['roll_cmd_deg']:.1f} deg, df = {self.df_hz:g} Hz "
             f"(f = {d['frequency_hz']:.3f} Hz), theta_cmd = {d['theta_cmd_deg']:.2f} deg ({self.source}): "
-            + ("STEADY" if self.ok else f"FAILED ({d['failure']})"),
+            + (
+                "STEADY"
+                if self.steady
+                else (f"NOT STEADY ({d['unsteady_reason']})" if self.ok else f"FAILED ({d['failure']})")
+            ),
             f"  steady state over the last {self.settings.window} of {self.settings.wingbeats} wingbeats:",
             f"  roll                 {f(d['roll_deg_mean'], '9.3f')} deg   (error {f(d['roll_error_deg'], '+.3f')} deg,"
             f" max-min {f(d['roll_ptp_deg'], '.3f')} deg)",
@@ -636,6 +676,10 @@ def run_spiral(
     dhover = None
     if design is not None:
         ddf, dth, dhover, source = design_point(design)
+        if df_hz is not None or theta_cmd_rad is not None:
+            # an argument overrides the folder's point: say which came from where (the folder's hover trim is flown)
+            given = [n for n, v in (("df", df_hz), ("theta_cmd", theta_cmd_rad)) if v is not None]
+            source = f"{' and '.join(given)} as given, otherwise {source}"
         df_hz = ddf if df_hz is None else df_hz
         theta_cmd_rad = dth if theta_cmd_rad is None else theta_cmd_rad
     if df_hz is None and theta_cmd_rad is None:

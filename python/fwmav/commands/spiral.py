@@ -25,8 +25,9 @@ def register(sub: argparse._SubParsersAction) -> None:
             "fig10_trajectories.png (Fig. 10), fig11_epa_climb_rate.png (Fig. 11); --roll-effectiveness adds "
             "paper Fig. 7 (rolling moment against each roll input at the hover trim, tethered runs, slopes) to "
             "the output (DIR/fig7_roll_effectiveness.png and the 'roll_effectiveness' key). Angles take a unit "
-            "suffix (-10deg, 0.2rad; default rad). Exit status 0 when both flights finish, 1 when the spiral "
-            "diverges (reported with its reason), 2 for bad input or when the planar climb itself fails."
+            "suffix (-10deg, 0.2rad; default rad). Exit status 0 when both flights finish and the spiral holds "
+            "its roll command, 1 when the spiral diverges or its roll does not settle (reported with the reason), 2 "
+            "for bad input or when the planar climb itself fails."
         ),
     )
     # `--roll-cmd -10deg`: let a value that starts with a minus sign and a digit (with a unit suffix) be a value,
@@ -142,7 +143,7 @@ def run(args: argparse.Namespace) -> int:
             print(eff.report())
         if args.out:
             print(f"-> {args.out}/")
-    return 0 if res.ok else 1
+    return 0 if res.steady else 1
 
 
 __all__ = ["register", "run"]

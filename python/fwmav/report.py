@@ -553,12 +553,9 @@ def designed_rows(d: Any, rule: str, cruise_power_w: float, power_limit_factor: 
 
 
 def _spiral_outcome(s: dict[str, Any]) -> str:
-    """'steady', 'not steady: ...' or 'failed: ...' from a spiral summary (one written before session 15 has no
-    'steady' key: it says only that both flights finished)."""
+    """'steady', 'not steady: ...' or 'failed: ...' from :meth:`fwmav.spiral.SpiralResult.summary`."""
     if not s.get("ok"):
         return f"failed: {s.get('failure')}"
-    if "steady" not in s:
-        return "finished (steadiness not recorded)"
     return "steady" if s["steady"] else f"not steady: {s.get('unsteady_reason')}"
 
 

@@ -346,13 +346,19 @@ class SpiralResult:
         return self.spiral.failure is None and self.planar.failure is None
 
     @property
+    def window_roll_deviation_rad(self) -> float:
+        """Largest |φ̄_k - φ_cmd| of the spiral's wingbeat-mean roll over the steady window (rad)."""
+        W = self.settings.window
+        return float(np.max(np.abs(self.spiral.table["roll"][-W:] - self.roll_cmd_rad)))
+
+    @property
     def unsteady_reason(self) -> str | None:
         """Why a finished spiral is not steady (its wingbeat-mean roll leaves the command by more than
         :attr:`SpiralSettings.steady_roll_tolerance` within the window), or None."""
         if not self.ok:
             return None
         W, tol = self.settings.window, self.settings.steady_roll_tolerance
-        dev = float(np.max(np.abs(self.spiral.table["roll"][-W:] - self.roll_cmd_rad)))
+        dev = self.window_roll_deviation_rad
         if dev <= tol:
             return None
         return (

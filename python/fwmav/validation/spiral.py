@@ -74,7 +74,7 @@ def roll_hold(quick: bool) -> list[CaseResult]:
     _need(r)
     tab = r.spiral.table
     W = r.settings.window
-    err = float(np.max(np.abs(tab["roll"][-W:] - ROLL_CMD)))
+    err = r.window_roll_deviation_rad  # the run's command is ROLL_CMD
     peak = float(np.max(np.abs(tab["roll"]))) / abs(ROLL_CMD) - 1.0
     g1 = r.roll_gains_final
     return [

@@ -179,11 +179,19 @@ def test_steady_climb_floors_and_figures() -> None:
         assert key in s
 
 
-def test_zero_pitch_command_fails_for_lack_of_authority() -> None:
-    """The paper excludes theta_cmd = 0: detected from the simulation (saturated or diverged), with a reason."""
-    r = shared_climb(4.0, 0.0)
-    assert r.failure in ("diverged", "no_control_authority")
+def test_zero_pitch_command_held_by_the_sweep_bias_needs_colliding_wings() -> None:
+    """The paper excludes theta_cmd = 0 for lack of sweep-bias authority. On the built-in hawkmoth the steady climbs
+    held by the sweep bias alone need more aft bias than the trailing edges' clearance allows: detected (the climb
+    trims are refused at the clearance, the pitch channel saturates at its window), never flown through colliding
+    wings; held by the incidence asymmetry (the default) the same climb is steady and clears."""
+    from fwmav.climb import ClimbSettings
+
+    r = climb(hover12(), 4.0, 0.0, settings=ClimbSettings(pitch_input="sweep_bias"), steps_per_wingbeat=12)
+    assert r.failure in ("wings_collide", "diverged", "no_control_authority"), r.reason
     assert r.epa_j_per_m is None and r.reason
+    assert r.clearance is None or r.clearance.clears() or r.failure == "wings_collide"
+    ok = shared_climb(4.0, 0.0)
+    assert ok.failure is None, ok.reason
 
 
 def test_paper_pid_with_hover_gains_loses_the_climb() -> None:

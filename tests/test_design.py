@@ -148,11 +148,11 @@ def test_table_and_map(tmp_path: Path) -> None:
     assert p.stat().st_size > 10_000
 
 
-def test_paper_trends_on_a_small_grid() -> None:
-    """Lower pitch command and higher frequency give lower EPA (the climbs of the validation cases)."""
-    from fwmav.validation.design import epa_trends
+def test_higher_frequency_climbs_more_cheaply() -> None:
+    """Higher frequency gives lower EPA (the paper's trend, on the climbs of the validation cases)."""
+    from fwmav.validation.design import epa_trend_frequency
 
-    for r in epa_trends(True):
+    for r in epa_trend_frequency(True):
         assert r.passed, (r.quantity, r.reference, r.computed)
 
 

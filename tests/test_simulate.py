@@ -87,7 +87,7 @@ def test_controller_contract_and_frequency_change() -> None:
     assert math.isclose(h["wb_t_end"][1] - h["wb_t_start"][1], T1, rel_tol=1e-12)
     assert math.isclose(h["wb_t_end"][2] - h["wb_t_start"][2], 1 / 30.0, rel_tol=1e-12)
     np.testing.assert_allclose(h["phase"][h.meta["wingbeat_boundaries"]], 2 * math.pi * np.arange(4), atol=1e-9)
-    np.testing.assert_allclose(h["inputs"][-1], [0.05, 0, 0, 30.0])
+    np.testing.assert_allclose(h["inputs"][-1], [0.05, 0, 0, 30.0, 0.0])
     # joint rates stay continuous across the change (no jump larger than a normal step-to-step change)
     d = np.abs(np.diff(h["wing_rates"][:, 0, 0]))
     assert d[N - 1 : N + 1].max() < 1.5 * d.max()

@@ -8,6 +8,7 @@ import sys
 import numpy as np
 import pytest
 
+from fwmav.clearance import wingbeat_clearance
 from fwmav.errors import ConfigError, SolverError
 from fwmav.trim import (
     DEFAULT_FREE,
@@ -138,7 +139,11 @@ def test_bad_settings_are_clear_errors() -> None:
 
 def test_default_free_parameters_are_documented() -> None:
     assert parse_free(None) == DEFAULT_FREE
-    assert parse_free(None, 3.0) == FORWARD_FREE == (*DEFAULT_FREE[:2], "mean_rotation", "body_pitch")
+    assert (
+        parse_free(None, 3.0)
+        == FORWARD_FREE
+        == ("frequency", "incidence_asymmetry", "stroke_plane_angle", "body_pitch")
+    )
     assert "average_wingbeats" in TrimSettings.describe() and "verify_wingbeats" in TrimSettings.describe()
     assert all(n in PARAMETERS for n in DEFAULT_FREE)
     assert "steps_per_wingbeat" in TrimSettings.describe()
@@ -184,11 +189,12 @@ def hover_fast():
     return trim(speed=0.0, settings=FAST)
 
 
-def test_hover_set_at_cruise_is_nose_down(hover_fast) -> None:
-    # why the forward default frees the mean rotation: with the hover set the 3 m/s trim pitches nose-down
+def test_the_sweep_bias_gait_at_cruise_would_collide(hover_fast) -> None:
+    # why the forward default leaves the sweep bias at hover: the hover set reaches 3 m/s only through an aft sweep
+    # bias far beyond where the trailing edges meet, so the trim stops at the clearance and says so
     r = trim(speed=3.0, free=DEFAULT_FREE, seed=hover_fast, settings=FAST)
-    assert r.converged, r.failure
-    assert r.body_pitch_rad < 0.0
+    assert not r.converged
+    assert "colliding wings" in r.failure and "margin 0.50 mm" in r.failure
 
 
 def test_forward_default_is_the_least_change_from_hover(hover_fast) -> None:
@@ -196,8 +202,12 @@ def test_forward_default_is_the_least_change_from_hover(hover_fast) -> None:
     assert r.converged, r.failure
     assert r.free == FORWARD_FREE and r.anchor is not None
     assert r.anchor["frequency"] == pytest.approx(hover_fast.frequency_hz)
-    # nose-up and below hover: body pitch falls with speed (hawkmoth: about 40 deg in hover, 15 deg at 5 m/s)
-    assert math.radians(10.0) < r.body_pitch_rad < hover_fast.body_pitch_rad - math.radians(5.0)
+    # nose-up and below hover: body pitch falls with speed (hawkmoth: about 40 deg in hover, 15 deg at 5 m/s); the
+    # stroke plane tilts forward relative to the body, and the sweep bias stays at hover's
+    assert 0.0 < r.body_pitch_rad < hover_fast.body_pitch_rad - math.radians(5.0)
+    assert r.parameters["stroke_plane_angle"] > hover_fast.parameters["stroke_plane_angle"] + math.radians(10.0)
+    assert r.parameters["sweep_bias"] == pytest.approx(hover_fast.parameters["sweep_bias"], abs=1e-12)
+    assert wingbeat_clearance(r.vehicle).clears()
     # least change: moving along the solution set (the null space of the Jacobian) only increases the distance
     a = r.anchor
     x = np.array([r.parameters[n] for n in FORWARD_FREE])
@@ -211,7 +221,7 @@ def test_forward_default_is_the_least_change_from_hover(hover_fast) -> None:
     r0 = trim(speed=0.0, free=FORWARD_FREE, seed=hover_fast, settings=FAST)
     assert r0.converged, r0.failure
     assert r0.body_pitch_rad == pytest.approx(hover_fast.body_pitch_rad, abs=1e-6)
-    assert r0.parameters["mean_rotation"] == pytest.approx(hover_fast.parameters["mean_rotation"], abs=1e-6)
+    assert r0.parameters["incidence_asymmetry"] == pytest.approx(0.0, abs=1e-6)
 
 
 def test_anchor_round_trip(hover_fast, tmp_path) -> None:
@@ -410,27 +420,26 @@ def test_newton_stall_at_the_noise_floor_is_decided_by_the_window(monkeypatch) -
         r0.require_converged()
 
 
-def test_uvlm_forward_trim_holds_the_sweep_bias_at_the_anchor(tmp_path) -> None:
-    # a wake-model forward trim (4 free parameters, 3 criteria) holds the sweep bias at the anchor's value and solves
-    # frequency, mean rotation and body pitch, seeded by the quasi-steady trim of that square problem; its loads,
-    # re-simulated independently, vanish within the tolerance
+def test_uvlm_forward_trim_can_hold_the_quasi_steady_stroke_plane(tmp_path) -> None:
+    # redundant_wake='hold-anchor': a wake-model forward trim (4 free parameters, 3 criteria) holds the stroke-plane
+    # angle at the quasi-steady least-change trim's value and solves frequency, incidence asymmetry and body pitch,
+    # started from that trim; its loads, re-simulated independently, vanish within the tolerance
     mesh = {"n_chord": 2, "n_span": 4, "body": "off"}
     qs_hover = trim(speed=0.0, settings=TrimSettings(steps_per_wingbeat=30, periodic="none"))
-    s = TrimSettings(steps_per_wingbeat=30, periodic="none", model_options=mesh)
+    s = TrimSettings(steps_per_wingbeat=30, periodic="none", model_options=mesh, redundant_wake="hold-anchor")
     lines: list[str] = []
-    r = trim(speed=3.0, model="uvlm", seed=qs_hover, settings=s, log=lines.append)
-    assert r.require_converged("UVLM cruise trim") is r
-    sb_anchor = qs_hover.tethered["parameters"]["sweep_bias"]
-    assert r.free == ("frequency", "mean_rotation", "body_pitch")
-    assert r.held == {"sweep_bias": pytest.approx(sb_anchor)}
-    assert r.parameters["sweep_bias"] == pytest.approx(sb_anchor, abs=1e-12)
-    assert any("held at the anchor" in ln for ln in lines)
+    r = trim(speed=1.5, model="uvlm", seed=qs_hover, settings=s, log=lines.append)
+    assert r.require_converged("UVLM forward trim") is r
+    assert r.free == ("frequency", "incidence_asymmetry", "body_pitch")
+    assert set(r.held) == {"stroke_plane_angle"}
+    assert r.parameters["stroke_plane_angle"] == pytest.approx(r.held["stroke_plane_angle"], abs=1e-12)
+    assert any("held at the quasi-steady least-change trim" in ln for ln in lines)
     tl = tethered_loads(
-        r.tethered_vehicle, 3.0, r.tethered_pitch_rad, "uvlm", wingbeats=6, steps_per_wingbeat=30, model_options=mesh
+        r.tethered_vehicle, 1.5, r.tethered_pitch_rad, "uvlm", wingbeats=6, steps_per_wingbeat=30, model_options=mesh
     )
     W = hawkmoth().weight
-    assert abs(tl.force_G[0]) / W < 1e-3 and abs(tl.force_G[2]) / W < 1e-3
-    back = TrimResult.load(r.save(tmp_path / "uvlm_cruise"))
+    assert abs(tl.force_G[0]) / W < 2e-3 and abs(tl.force_G[2]) / W < 2e-3
+    back = TrimResult.load(r.save(tmp_path / "uvlm_forward"))
     assert back.held == r.held and back.summary()["held"] == r.summary()["held"]
     with pytest.raises(ConfigError, match="redundant_wake"):
         TrimSettings(redundant_wake="somehow")

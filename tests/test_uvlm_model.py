@@ -90,8 +90,16 @@ def test_cross_surface_core_option_and_the_cruise_start_it_keeps_regular() -> No
             },
         )
         start = State(np.zeros(3), R_G_b_from_euler(0.0, pitch, 0.0), np.array([3.0, 0.0, 0.0]), np.zeros(3))
+        # these kinematics (mean rotation 24 deg off the stroke-plane normal) bring the lattices 0.3 mm through each
+        # other at step 1: a gait the trim now refuses; here the numerics of the near-contact are what is tested
         h = simulate(
-            v, "uvlm", start, wingbeats=1, steps_per_wingbeat=30, mode="tethered", model_options={"n_span": 20}
+            v,
+            "uvlm",
+            start,
+            wingbeats=1,
+            steps_per_wingbeat=30,
+            mode="tethered",
+            model_options={"n_span": 20, "intersection_check": "off"},
         )
         loads.append(-h["wb_external_force_G"][0] / v.weight)
     assert np.all(np.abs(loads) < 2.0), loads
@@ -100,7 +108,8 @@ def test_cross_surface_core_option_and_the_cruise_start_it_keeps_regular() -> No
 
 def test_wing_overlap_is_recorded_when_the_wings_reach_across_the_body_plane() -> None:
     # the hawkmoth's +-58 deg stroke: at zero sweep bias both wings stay on their own side of the body's plane of
-    # symmetry; at 40 deg they sweep 98 deg forward and the lattices interpenetrate by about a root chord
+    # symmetry; at 40 deg they sweep 98 deg forward and the lattices interpenetrate by about a root chord (the
+    # intersection check, which refuses such a step, is switched off to measure the overlap)
     from fwmav.trim import apply_parameters
 
     v = hawkmoth()
@@ -114,23 +123,26 @@ def test_wing_overlap_is_recorded_when_the_wings_reach_across_the_body_plane() -
             wingbeats=1,
             steps_per_wingbeat=12,
             mode="tethered",
-            model_options=SMALL,
+            model_options={**SMALL, "intersection_check": "off"},
         )
         depth[bias] = float(np.max(h["extra_wing_overlap_m"]))
     assert depth[0.0] == 0.0
     assert 5e-3 < depth[40.0] < v.planform.span
 
 
-def test_coupled_hawkmoth_runs_with_the_automatic_root_cutout() -> None:
+def test_coupled_hawkmoth_flies_the_vehicle_s_own_wing() -> None:
+    """The built-in hawkmoth's wing surface starts at its root cut-out, which clears the body over the hover
+    wingbeat: the coupled model needs no cut-out of its own and flies the same lattice as the isolated one."""
     v = hawkmoth()
-    m = UVLMModel(body="coupled")
+    iso, m = UVLMModel(body="isolated"), UVLMModel(body="coupled")
+    iso.reset(v)
     m.reset(v)
-    cut = m.root_cutout
-    # the root trailing edge dips into the abdomen near stroke reversal: far more than the hinge's 0.47 mm
-    assert 0.2 * v.planform.span < cut < 0.3 * v.planform.span
-    assert 0.15 < m.root_cutout_area_fraction < 0.25
+    assert automatic_root_cutout(v) < v.planform.root_cutout
+    assert m.root_cutout == iso.root_cutout == v.planform.root_cutout
+    np.testing.assert_array_equal(m._mesh.nodes, iso._mesh.nodes)
     # the lattice starts at the cut-out (hinge unchanged), its root edges interpolated from the planform
     root = m._mesh.nodes[:, 0, :]
+    cut = v.planform.root_cutout
     np.testing.assert_allclose(root[:, 1], cut, rtol=1e-12)
     le, te = v.planform.edges_at(np.array([cut]))
     np.testing.assert_allclose([root[0, 0], root[-1, 0]], [le[0], te[0]], rtol=1e-12)
@@ -146,8 +158,18 @@ def test_coupled_hawkmoth_runs_with_the_automatic_root_cutout() -> None:
     f = h["aero_force_total_G"]
     assert np.all(np.isfinite(f))
     assert 0.3 < h["wb_aero_force_total_G"][-1, 2] / v.weight < 3.0
-    # the cut-out is needed and nearly minimal: the full wing, or a cut-out 0.8 mm short of the geometric bound,
-    # puts lattice nodes inside the body and the coupled step refuses them
+
+
+def test_coupled_full_outline_needs_its_automatic_root_cutout() -> None:
+    # Ellington's full outline (no cut-out) dips its root trailing edge into the abdomen near stroke reversal: the
+    # coupled model cuts it at the automatic station, which is needed and nearly minimal
+    v0 = hawkmoth()
+    v = dataclasses.replace(v0, planform=dataclasses.replace(v0.planform, root_cutout=0.0))
+    m = UVLMModel(body="coupled")
+    m.reset(v)
+    cut = m.root_cutout
+    assert 0.2 * v.planform.span < cut < 0.3 * v.planform.span
+    assert 0.15 < m.root_cutout_area_fraction < 0.25
     bound = cut - ROOT_CUTOUT_CLEARANCE_SPAN_FRACTION * v.planform.span
     for short in (0.0, bound - 0.8e-3):
         with pytest.raises(GeometryError, match="inside the body"):
@@ -162,17 +184,18 @@ def test_coupled_hawkmoth_runs_with_the_automatic_root_cutout() -> None:
             )
 
 
-def test_root_cutout_is_zero_without_coupling_and_for_a_wing_clear_of_the_body() -> None:
+def test_isolated_lattice_is_the_vehicle_s_surface_and_a_wing_clear_of_the_body_needs_no_cutout() -> None:
     v = hawkmoth()
     full = UVLMModel(body="isolated", **SMALL)
     full.reset(v)
     for body in ("isolated", "off"):
         m = UVLMModel(body=body, **SMALL)
         m.reset(v)
-        assert m.root_cutout == 0.0 and m.root_cutout_area_fraction == pytest.approx(0.0, abs=1e-15)
+        assert m.root_cutout == v.planform.root_cutout
+        assert m.root_cutout_area_fraction == pytest.approx(0.0, abs=1e-15)
         np.testing.assert_array_equal(m._mesh.nodes, full._mesh.nodes)
-    pf = v.planform
-    nodes = uvlm.SurfaceMesh.from_edges(pf.r_hat * pf.span, pf.x_le, pf.x_te, 3, 8, "uniform", "cosine").nodes
+    y, le, te = v.planform.surface_stations()
+    nodes = uvlm.SurfaceMesh.from_edges(y, le, te, 3, 8, "uniform", "cosine").nodes
     np.testing.assert_array_equal(full._mesh.nodes, nodes)
     # hinge moved 20 mm out to the side: no planform point ever enters the body
     clear = dataclasses.replace(v, r_hinge_b=np.array([0.0023, 0.020, 0.0030]))
@@ -307,10 +330,10 @@ def test_span_spacing_option_meshes_the_wing_with_the_named_spacing() -> None:
     for spacing in ("cosine", "half-cosine-tip", "uniform"):
         m = UVLMModel(span_spacing=spacing, **SMALL)
         m.reset(v)
-        expected = uvlm.SurfaceMesh.from_edges(pf.r_hat * pf.span, pf.x_le, pf.x_te, 3, 8, "uniform", spacing)
+        expected = uvlm.SurfaceMesh.from_edges(*pf.surface_stations(), 3, 8, "uniform", spacing)
         np.testing.assert_array_equal(m._mesh.nodes, expected.nodes)
         widths[spacing] = np.diff(m._mesh.nodes[0, :, 1])
     assert UVLMModel().options["span_spacing"] == "cosine"
-    np.testing.assert_allclose(widths["uniform"], pf.span / 8, rtol=1e-12)
+    np.testing.assert_allclose(widths["uniform"], (pf.span - pf.root_cutout) / 8, rtol=1e-12)
     assert widths["cosine"][0] < widths["cosine"][3] > widths["cosine"][-1]  # fine at both ends
     assert widths["half-cosine-tip"][0] > widths["half-cosine-tip"][-1]  # fine at the tip only

@@ -9,6 +9,15 @@ CASES = validation.all_cases()
 #: Cases that fail a criterion of their issue for a documented physical reason. Strict: the day one of them passes,
 #: this test fails and the entry must go.
 KNOWN_DEVIATIONS = {
+    "epa_trend_pitch": "the quasi-steady climbs at a lower pitch command fly faster forward, and the quasi-steady "
+    "model's forward flight is expensive: it has no induced inflow, so its free-flight power rises from 96 mW in "
+    "hover to 133 mW at 3 m/s where hawkmoths have a flat or J-shaped power curve (Ellington 1991, J. Exp. Biol. "
+    "160:71); the EPA therefore rises as the pitch command falls (df 4 Hz: 142 mJ/m at 0.2 rad, 133 at 0.4), the "
+    "opposite of the paper's trend, on every neighbour pair of the grid",
+    "trim_forward_family": "the quasi-steady least-change family is nose-up and falls with speed, but reaches 4 deg "
+    "at 3 m/s against the 25 +- 10 deg of a hawkmoth: without induced inflow its drag at 3 m/s is about four times "
+    "the UVLM's (F_x -0.91 against -0.25 m g at the hover kinematics), and the forward tilt of the force that "
+    "balances it is shared between the body (-34 deg) and the stroke plane (+41 deg)",
     "lift_slope_ar6": "the converged lattice on the true ellipse (4.4026/rad on 2x8..8x32 panels, first order; "
     "uniform and half-cosine spanwise spacings agree to 0.03 %) lies 2.8 % below Helmbold's approximate formula, the "
     "issue asks for 2.5 %; but Helmbold's formula is itself 3.8 and 3.2 % above Medan's kernel-function "

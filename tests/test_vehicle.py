@@ -4,6 +4,7 @@ import copy
 import math
 import re
 import sys
+from dataclasses import replace
 from importlib import resources
 
 import numpy as np
@@ -28,9 +29,16 @@ def test_hawkmoth_numbers() -> None:
     v = hawkmoth()
     assert math.isclose(v.total_mass, 1.6e-3, rel_tol=1e-12)
     assert math.isclose(v.planform.span, 0.0485)
-    assert math.isclose(v.planform.mean_chord, 0.0184, rel_tol=2e-3)
-    assert math.isclose(2 * v.planform.span / v.planform.mean_chord, 5.27, rel_tol=1e-2)
-    assert math.isclose(v.planform.r_moment_hat(2), 0.5, abs_tol=0.01)
+    outline = replace(v.planform, root_cutout=0.0)  # Ellington's planform before the root cut-out
+    assert math.isclose(outline.mean_chord, 0.0184, rel_tol=2e-3)
+    assert math.isclose(2 * outline.span / outline.mean_chord, 5.27, rel_tol=1e-2)
+    assert math.isclose(outline.r_moment_hat(2), 0.5, abs_tol=0.01)
+    # the surface starts at the root cut-out and keeps the outboard outline unchanged
+    assert v.planform.root_cutout == 0.0138
+    assert 0.7 < v.planform.area / outline.area < 0.8
+    y = np.linspace(0.02, 0.048, 7)
+    np.testing.assert_allclose(v.planform.edges_at(y), outline.edges_at(y))
+    np.testing.assert_allclose(v.planform.edges_at(np.array([0.005, 0.013])), np.zeros((2, 2)))
     assert v.kinematics.frequency == 26.0
     assert 115 <= math.degrees(v.kinematics.stroke_amplitude) <= 120
     # hover attitude: stroke plane horizontal at a body pitch of 0.6-0.7 rad
@@ -130,6 +138,7 @@ def test_explicit_wing_inertia_and_table_planform() -> None:
         "r_hat": [0.0, 0.5, 1.0],
         "x_le": [0.004, 0.005, 0.0],
         "x_te": [-0.012, -0.015, 0.0],
+        "root_cutout": 0.0138,  # this broad root, too, needs the cut-out to clear the body
     }
     d["wing"]["inertia"] = [2.4e-8, 3.6e-9, 2.76e-8, 5e-9, 0.0, 0.0]
     d["wing"]["com"] = [-0.005, 0.022, 0.0]

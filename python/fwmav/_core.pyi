@@ -104,6 +104,8 @@ class UvlmSolver:
         cross_surface_core: str | None = None,
         wake_shedding: str | None = None,
         convection_core: str | None = None,
+        intersection_check: str | None = None,
+        surface_names: list[str] | None = None,
     ) -> UvlmSolver: ...
     def step(
         self,

@@ -55,6 +55,7 @@ from typing import Any
 import numpy as np
 
 from fwmav.aero.base import AeroLoads, AeroModel
+from fwmav.clearance import DEFAULT_MARGIN_M, ClearanceError, history_clearance, input_window, require_clearance
 from fwmav.control import (
     PHI0_LIMIT,
     RAMP_WINGBEATS,
@@ -75,7 +76,23 @@ from fwmav.errors import SolverError, invalid
 from fwmav.jsonio import clean, json_default
 from fwmav.kinematics import KinematicInputs
 
-FAILURES = ("diverged", "no_control_authority", "not_steady", "not_climbing")
+FAILURES = ("diverged", "no_control_authority", "not_steady", "not_climbing", "wings_collide")
+#: ramp progress of the design points of a climb's LQI gain schedule: seven, since with three the climbs of the
+#: built-in hawkmoth at df 7 Hz, theta_cmd 0.2 rad diverge between the design points (quasi-steady, 16 steps)
+SCHEDULE_POINTS = (0.0, 1 / 6, 2 / 6, 3 / 6, 4 / 6, 5 / 6, 1.0)
+#: the input that holds a climb's pitch (:class:`ClimbSettings.pitch_input`): the half-stroke incidence asymmetry of
+#: the forward-flight gait, or the sweep bias (the paper's Eq. 10). Both the climb trims' moment balance and the
+#: pitch channel's regulation act through it
+PITCH_INPUTS = ("incidence_asymmetry", "sweep_bias")
+
+
+def input_of(pitch_input: str) -> str:
+    """The :class:`~fwmav.kinematics.KinematicInputs` field of a :data:`PITCH_INPUTS` name."""
+    if pitch_input not in PITCH_INPUTS:
+        raise invalid("pitch_input", pitch_input, f"one of {', '.join(PITCH_INPUTS)}")
+    return "phi0" if pitch_input == "sweep_bias" else "incidence_asymmetry"
+
+
 #: pitch-control laws: 'lqi' (default, :class:`fwmav.control.LQIPitchController`) and 'pid' (paper Eq. 10)
 LAWS = ("lqi", "pid")
 
@@ -98,9 +115,27 @@ class ClimbSettings:
         default=RAMP_WINGBEATS, metadata={"doc": "ramp of the pitch command and the frequency (wingbeats)"}
     )
     schedule_points: tuple[float, ...] = field(
-        default=(0.0, 0.5, 1.0), metadata={"doc": "ramp progress of the design points of the LQI gain schedule"}
+        default=SCHEDULE_POINTS, metadata={"doc": "ramp progress of the design points of the LQI gain schedule"}
     )
-    phi0_limit: float = field(default=PHI0_LIMIT, metadata={"doc": "sweep-bias saturation (rad)"})
+    phi0_limit: float = field(
+        default=PHI0_LIMIT, metadata={"doc": "sweep-bias saturation (rad), narrowed further by the clearance window"}
+    )
+    pitch_input: str = field(
+        default="incidence_asymmetry",
+        metadata={
+            "doc": "the input that holds the pitch, in the climb trims and in the pitch channel: "
+            "'incidence_asymmetry' (the forward-flight gait) or 'sweep_bias' (the paper's Eq. 10, which on the "
+            "built-in hawkmoth needs more sweep bias than the wings' clearance allows)"
+        },
+    )
+    clearance_margin_m: float = field(
+        default=DEFAULT_MARGIN_M,
+        metadata={
+            "doc": "wing-wing and wing-body clearance (m) the commanded kinematics keep: the pitch input saturates "
+            "at its clearance window over the climb's design points, and a climb whose trim needs less is "
+            "'wings_collide'"
+        },
+    )
     divergence_pitch: float = field(default=math.radians(60.0), metadata={"doc": "|θ̄ - θ_cmd| that means diverged"})
     divergence_rate: float = field(default=30.0, metadata={"doc": "|q̄| (rad/s) that means diverged"})
     settle_band: float = field(default=0.05, metadata={"doc": "settling band, fraction of the pitch change ..."})
@@ -113,6 +148,10 @@ class ClimbSettings:
                 raise invalid(name, v, "a positive integer" + (" >= 4" if name == "steps_per_wingbeat" else ""))
         if self.window > self.wingbeats:
             raise invalid("window", self.window, f"<= wingbeats ({self.wingbeats})")
+        input_of(self.pitch_input)
+        m = self.clearance_margin_m
+        if not (isinstance(m, (int, float)) and math.isfinite(m) and m >= 0):
+            raise invalid("clearance_margin_m", m, "a clearance in m >= 0")
         for name in (
             "speed_tol_abs",
             "speed_tol_rel",
@@ -155,7 +194,10 @@ class ClimbResult:
     forward_speed_m_s: float | None
     power_w: float | None
     pitch_rad: float | None
+    #: the sweep bias held in the steady climb (on top of the hover trim's; 0 when the pitch input is the incidence
+    #: asymmetry) and the pitch input's value there (rad)
     phi0_rad: float | None
+    pitch_input_rad: float | None
     saturated_fraction: float
     settling_time_s: float | None
     overshoot: float | None
@@ -167,6 +209,13 @@ class ClimbResult:
     settings: ClimbSettings
     wall_time_s: float
     history: Any = None
+    #: the wing-wing and wing-body clearance of the flown history (:func:`fwmav.clearance.history_clearance`;
+    #: None when no history was kept)
+    clearance: Any = None
+    #: the input that held the pitch (:data:`PITCH_INPUTS`) and its saturation (rad, absolute: the clearance window
+    #: over the climb's design points within ``phi0_limit``; None when the climb was not flown)
+    pitch_input: str = "incidence_asymmetry"
+    pitch_window_rad: tuple[float, float] | None = None
     controller_log: list[dict[str, float]] = field(default_factory=list)
     averages: dict[str, np.ndarray] = field(default_factory=dict)
 
@@ -196,6 +245,7 @@ class ClimbResult:
             "power_w",
             "pitch_rad",
             "phi0_rad",
+            "pitch_input_rad",
             "saturated_fraction",
             "settling_time_s",
             "overshoot",
@@ -206,6 +256,9 @@ class ClimbResult:
             "wall_time_s",
         )
         out = {k: clean(getattr(self, k)) for k in keys}
+        out["clearance"] = None if self.clearance is None else self.clearance.as_dict()
+        out["pitch_input"] = self.pitch_input
+        out["pitch_window_rad"] = None if self.pitch_window_rad is None else list(self.pitch_window_rad)
         out["theta_cmd_deg"] = math.degrees(self.theta_cmd_rad)
         out["law"] = "pid" if isinstance(self.gains, PitchGains) else "lqi"
         out["gains"] = {
@@ -366,8 +419,10 @@ def epa_over_wingbeat(history: Any, k: int) -> tuple[float, float, float]:
 
 @dataclass
 class ClimbTrim:
-    """A steady (periodic) free-flight climb at ``f_hover + df_hz`` with averaged pitch ``theta_rad``: the sweep
-    bias ``phi0_rad`` (on top of the hover trim's) and initial state ``state`` for which one free wingbeat has zero
+    """A steady (periodic) free-flight climb at ``f_hover + df_hz`` with averaged pitch ``theta_rad``: the pitch
+    input that carries its moment balance (``pitch_input``: the incidence asymmetry ``incidence_asymmetry_rad`` or
+    the sweep bias ``phi0_rad``, on top of the hover trim's kinematics; the other is 0) and initial state ``state``
+    for which one free wingbeat has zero
     momentum change (Eqs. 7-8 by the momentum balance, :func:`fwmav.trim.free_flight_loads`), no averaged pitch
     rate and the averaged pitch θ; the averaged climb rate ``w_m_s`` and forward speed ``u_m_s`` follow. Also its
     mean power (Eq. 12) and EPA (Eq. 11) over that wingbeat: an independent prediction of the simulated steady
@@ -385,6 +440,17 @@ class ClimbTrim:
     epa_j_per_m: float | None
     runs: int
     jacobian: np.ndarray | None = None
+    incidence_asymmetry_rad: float = 0.0
+    pitch_input: str = "incidence_asymmetry"
+    #: why the solve stopped, when it did not converge ('' otherwise): e.g. the clearance of a refused iterate
+    failure: str = ""
+
+    @property
+    def inputs(self) -> KinematicInputs:
+        """The climb's control inputs (the frequency increase and the pitch input)."""
+        return KinematicInputs(
+            phi0=self.phi0_rad, delta_frequency=self.df_hz, incidence_asymmetry=self.incidence_asymmetry_rad
+        )
 
     def as_dict(self) -> dict[str, Any]:
         return {k: clean(v) for k, v in self.__dict__.items() if k not in ("state", "jacobian")}
@@ -401,15 +467,20 @@ def climb_trim(
     tol: float = 1e-3,
     max_iterations: int = 15,
     wingbeats: int = 1,
+    pitch_input: str = "incidence_asymmetry",
+    clearance_margin_m: float = DEFAULT_MARGIN_M,
 ) -> ClimbTrim:
     """Solve for the :class:`ClimbTrim` by Newton on one-wingbeat free flights (Jacobian by forward differences
-    0.2° of sweep bias, 1e-3 m/s, 1e-2 rad/s, 1e-3 rad, then Broyden updates, refreshed when the backtracking line
-    search fails; step limits 10°, 0.5 m/s, 20 rad/s, 10°; ``jacobian`` seeds it). Unknowns
-    ``[φ0, u0, w0, q0, θ0]``; residuals ``[F̄_x/(m g), F̄_z/(m g), M̄_y/(m g c̄), q̄/10, θ̄ - θ]``, converged when all
+    0.2° of the pitch input, 1e-3 m/s, 1e-2 rad/s, 1e-3 rad, then Broyden updates, refreshed when the
+    backtracking line search fails; step limits 10°, 0.5 m/s, 20 rad/s, 10°; ``jacobian`` seeds it). Unknowns
+    ``[c, u0, w0, q0, θ0]``, ``c`` the ``pitch_input`` (:data:`PITCH_INPUTS`: the incidence asymmetry or the sweep
+    bias); residuals ``[F̄_x/(m g), F̄_z/(m g), M̄_y/(m g c̄), q̄/10, θ̄ - θ]``, converged when all
     are below ``tol``, over the last of ``wingbeats`` wingbeats (1: the first; 2 lets the start-up step of
     :func:`fwmav.simulate.simulate`, whose first step has no load history and a gravity-only body acceleration,
-    settle for a wingbeat before the residual is taken). Starts from ``guess`` or from the hover trim's periodic
-    state."""
+    settle for a wingbeat before the residual is taken). Iterates whose kinematics come closer than
+    ``clearance_margin_m`` (:mod:`fwmav.clearance`) are refused (the line search halves the step); a trim that
+    needs them ends unconverged with that reason in ``failure``. Starts from ``guess`` or from the hover trim's
+    periodic state."""
     from fwmav.frames import R_G_b_from_euler, euler_from_R_G_b
     from fwmav.simulate import State, simulate
     from fwmav.trim import free_flight_loads
@@ -421,11 +492,12 @@ def climb_trim(
     nb = int(wingbeats)
     if nb < 1:
         raise invalid("wingbeats", wingbeats, "an integer >= 1")
+    ff_name = input_of(pitch_input)
     if guess is not None:
         e = euler_from_R_G_b(guess.state.R_G_b)
         z = np.array(
             [
-                guess.phi0_rad,
+                guess.phi0_rad if ff_name == "phi0" else guess.incidence_asymmetry_rad,
                 guess.state.v_G[0],
                 guess.state.v_G[2],
                 guess.state.omega_b[1],
@@ -443,15 +515,25 @@ def climb_trim(
             np.zeros(3), R_G_b_from_euler(0.0, zz[4], 0.0), np.array([zz[1], 0.0, zz[2]]), np.array([0.0, zz[3], 0.0])
         )
 
+    refused: list[str] = []
+
+    def inputs_of(zz: np.ndarray) -> KinematicInputs:
+        return KinematicInputs(**{ff_name: float(zz[0])}, delta_frequency=float(df_hz))
+
     def fun(zz: np.ndarray) -> tuple[np.ndarray, Any]:
         nonlocal runs
+        try:
+            require_clearance(veh, clearance_margin_m, inputs_of(zz), what="climb trim iterate")
+        except ClearanceError as exc:
+            refused.append(str(exc))
+            raise
         h = simulate(
             veh,
             trim_result.model,
             state_of(zz),
             wingbeats=nb,
             steps_per_wingbeat=N,
-            inputs=KinematicInputs(phi0=float(zz[0]), delta_frequency=float(df_hz)),
+            inputs=inputs_of(zz),
         )
         runs += 1
         L = free_flight_loads(h, nb - 1)
@@ -481,7 +563,11 @@ def climb_trim(
             dz /= max(1.0, float(np.max(np.abs(dz) / limit)))
             lam, ok = 1.0, False
             for _ls in range(5):
-                rt, ht = fun(z + lam * dz)
+                try:
+                    rt, ht = fun(z + lam * dz)
+                except ClearanceError:
+                    lam *= 0.5
+                    continue
                 if np.linalg.norm(rt) < np.linalg.norm(r) * (1 - 1e-4 * lam):
                     ok = True
                     break
@@ -494,11 +580,11 @@ def climb_trim(
             step = lam * dz
             J = J + np.outer(rt - r - J @ step, step) / float(step @ step)  # Broyden's rank-one update
             z, r, h, fresh = z + step, rt, ht, False
-    except (SolverError, np.linalg.LinAlgError):
+    except (SolverError, np.linalg.LinAlgError) as exc:
         return ClimbTrim(
             float(df_hz),
             float(theta_rad),
-            float(z[0]),
+            float(z[0]) if ff_name == "phi0" else 0.0,
             float("nan"),
             float("nan"),
             state_of(z),
@@ -507,23 +593,39 @@ def climb_trim(
             float("nan"),
             None,
             runs,
+            incidence_asymmetry_rad=float(z[0]) if ff_name != "phi0" else 0.0,
+            pitch_input=pitch_input,
+            failure=(
+                f"the trim would need colliding wings ({exc})"
+                if isinstance(exc, ClearanceError)
+                else str(exc) or type(exc).__name__
+            ),
         )
     u, w = float(h["wb_v_G"][-1, 0]), float(h["wb_v_G"][-1, 2])
     P = float(h["wb_power_positive"][-1])
     epa, _, dh = epa_over_wingbeat(h, nb - 1)
+    converged = bool(np.max(np.abs(r)) < tol)
+    failure = ""
+    if not converged:
+        failure = f"residual {float(np.max(np.abs(r))):.3g} above {tol:g}" + (
+            f"; the trim would need colliding wings (last refused iterate: {refused[-1]})" if refused else ""
+        )
     return ClimbTrim(
         float(df_hz),
         float(theta_rad),
-        float(z[0]),
+        float(z[0]) if ff_name == "phi0" else 0.0,
         u,
         w,
         state_of(z),
-        bool(np.max(np.abs(r)) < tol),
+        converged,
         float(np.max(np.abs(r))),
         P,
         epa if dh > 0 else None,
         runs,
         J,
+        incidence_asymmetry_rad=float(z[0]) if ff_name != "phi0" else 0.0,
+        pitch_input=pitch_input,
+        failure=failure,
     )
 
 
@@ -535,25 +637,29 @@ def gain_schedule(
     sigmas: tuple[float, ...] = (0.0, 0.5, 1.0),
     steps_per_wingbeat: int = 24,
     hover_point: SchedulePoint | None = None,
+    pitch_input: str = "incidence_asymmetry",
+    clearance_margin_m: float = DEFAULT_MARGIN_M,
 ) -> ScheduledLQIGains:
     """The LQI gain schedule of a climb: at each ramp progress σ, the climb trim at ``(σ Δf, θ_hover + σ (θ_cmd -
     θ_hover))`` (σ = 0: the hover trim itself; continuation from the previous point), its wingbeat map and the LQI
     design (:func:`fwmav.control.design_lqi`); ``hover_point`` (σ = 0, the same for every climb of a grid) can be
-    passed in to share it. A design point whose trim does not converge is kept only if its
-    map can still be identified (marked ``converged=False``); the schedule then ends there."""
+    passed in to share it (when its map is of the same input). ``pitch_input`` and ``clearance_margin_m``: as in
+    :func:`climb_trim`; the wingbeat maps and gains act through that input. A design point
+    whose trim does not converge is kept only if its map can still be identified (marked ``converged=False``); the
+    schedule then ends there."""
     th_h = float(trim_result.body_pitch_rad)
     N = int(steps_per_wingbeat)
+    input_name = input_of(pitch_input)
     pts: list[SchedulePoint] = []
     guess: ClimbTrim | None = None
     pa = (trim_result.periodic or {}).get("first_wingbeat_averages", {})
     for sg in sorted(set(float(x) for x in sigmas)):
-        if sg == 0.0 and hover_point is not None:
+        if sg == 0.0 and hover_point is not None and hover_point.gains.wmap.input_name == input_name:
             pts.append(hover_point)
             continue
         if sg == 0.0:
-            st, phi, u, w, th = (
+            st, u, w, th = (
                 trim_result.initial_state,
-                0.0,
                 float(pa.get("u_m_s", trim_result.speed_m_s)),
                 float(pa.get("w_m_s", 0.0)),
                 th_h,
@@ -568,11 +674,13 @@ def gain_schedule(
                 steps_per_wingbeat=N,
                 guess=guess,
                 jacobian=None if guess is None else guess.jacobian,
+                pitch_input=pitch_input,
+                clearance_margin_m=clearance_margin_m,
             )
             if not math.isfinite(ct.u_m_s):
                 break
-            st, phi, u, w, th, ok = ct.state, ct.phi0_rad, ct.u_m_s, ct.w_m_s, ct.theta_rad, ct.converged
-            inputs = KinematicInputs(phi0=phi, delta_frequency=sg * df_hz)
+            st, u, w, th, ok = ct.state, ct.u_m_s, ct.w_m_s, ct.theta_rad, ct.converged
+            inputs = ct.inputs
             guess = ct if ct.converged else guess
         try:
             m = identify_wingbeat_map_at(
@@ -583,11 +691,12 @@ def gain_schedule(
                 inputs=inputs,
                 label=f"the climb trim at sigma {sg:g}",
                 central=False,
+                input_name=input_name,
             )
             g = design_lqi(m, delta_frequency=sg * df_hz)
         except SolverError:
             break
-        pts.append(SchedulePoint(sg, u, w, th, phi, g, ok))
+        pts.append(SchedulePoint(sg, u, w, th, inputs.phi0, g, ok, inputs.incidence_asymmetry))
         if not ok:
             break
     if not pts:
@@ -724,7 +833,7 @@ class _Monitor:
         return {k: np.stack(v) if v else np.zeros((0,)) for k, v in self.rows.items()}
 
     def __call__(self, avg: Any, inputs: KinematicInputs) -> KinematicInputs | None:
-        self.record(avg, [inputs.phi0, inputs.dphi_amp, inputs.dalpha0, inputs.delta_frequency])
+        self.record(avg, inputs.as_array())
         k = int(avg.index)
         s = self.s
         th, q = float(avg.euler[1]), pitch_rate_nose_up(avg.omega_b)
@@ -766,17 +875,66 @@ def _steady_index(a: dict[str, np.ndarray], theta_cmd: float, s: ClimbSettings, 
     return None
 
 
-def _make_controller(trim_result: Any, gains: Any, th_cmd: float, df: float, s: ClimbSettings) -> tuple[Any, Any]:
+def _trimmed_points(gains: Any, trim_result: Any) -> list[tuple[float, KinematicInputs]]:
+    """The climb's trimmed forward speed (m/s) and inputs along the ramp: the design points of a gain schedule; for
+    a law without one (the paper's PID), hover alone."""
+    if isinstance(gains, ScheduledLQIGains):
+        return [(p.u, KinematicInputs(phi0=p.phi0, incidence_asymmetry=p.incidence_asymmetry)) for p in gains.points]
+    return [(float(trim_result.speed_m_s), KinematicInputs())]
+
+
+def clearance_window(
+    vehicle: Any, name: str, points: list[tuple[float, KinematicInputs]], margin_m: float
+) -> tuple[float, float]:
+    """The values (rad, absolute) of the input ``name`` that keep ``margin_m`` of clearance at every point's inputs
+    (the intersection of :func:`fwmav.clearance.input_window` about each): a pitch channel's saturation. Raises
+    :class:`~fwmav.clearance.ClearanceError` when a point's own inputs do not clear, or the windows do not meet."""
+    lo, hi = -math.inf, math.inf
+    for u, inp in points:
+        require_clearance(vehicle, margin_m, inp, what=f"the climb's trimmed inputs at {u:.2f} m/s")
+        a, b = input_window(vehicle, name, margin_m, inp)
+        v = float(getattr(inp, name))
+        lo, hi = max(lo, v + a), min(hi, v + b)
+    if not lo <= hi:
+        raise ClearanceError(
+            f"no {name} keeps the {margin_m * 1e3:.2f} mm clearance along the whole climb (the windows do not meet)"
+        )
+    return lo, hi
+
+
+def _pitch_window(
+    veh: Any, gains: Any, points: list[tuple[float, KinematicInputs]], s: ClimbSettings
+) -> tuple[float, float]:
+    """The pitch channel's saturation: its input's clearance window over the climb's design points
+    (:func:`clearance_window`), within ``phi0_limit``."""
+    from fwmav.control import phi0_bounds
+
+    name = gains.input_name if isinstance(gains, ScheduledLQIGains) else "phi0"
+    return phi0_bounds(s.phi0_limit, clearance_window(veh, name, points, s.clearance_margin_m))
+
+
+def _make_controller(
+    trim_result: Any,
+    gains: Any,
+    th_cmd: float,
+    df: float,
+    s: ClimbSettings,
+    ff_points: list[tuple[float, KinematicInputs]],
+    window: tuple[float, float],
+) -> tuple[Any, Any]:
     theta_hover = float(trim_result.body_pitch_rad)
     kw = dict(
         theta_cmd=th_cmd,
         theta_start=theta_hover,
         ramp_wingbeats=s.ramp_wingbeats,
         phi0_limit=s.phi0_limit,
+        phi0_window=window,
         u_ref=float(trim_result.speed_m_s),
     )
     if isinstance(gains, ScheduledLQIGains):
-        pitch_ctrl: Any = ScheduledLQIPitchController(gains, ramp_wingbeats=s.ramp_wingbeats, phi0_limit=s.phi0_limit)
+        pitch_ctrl: Any = ScheduledLQIPitchController(
+            gains, ramp_wingbeats=s.ramp_wingbeats, phi0_limit=s.phi0_limit, phi0_window=window
+        )
     elif isinstance(gains, LQIGains):
         pitch_ctrl = LQIPitchController(gains, **kw)
     elif isinstance(gains, PitchGains):
@@ -855,12 +1013,23 @@ def climb(
             gains, _ = gains_for_trim(trim_result, steps_per_wingbeat=s.steps_per_wingbeat, log=log)
         else:
             gains = gain_schedule(
-                trim_result, df, th_cmd, steps_per_wingbeat=s.steps_per_wingbeat, sigmas=s.schedule_points
+                trim_result,
+                df,
+                th_cmd,
+                steps_per_wingbeat=s.steps_per_wingbeat,
+                sigmas=s.schedule_points,
+                pitch_input=s.pitch_input,
+                clearance_margin_m=s.clearance_margin_m,
             )
     theta_hover = float(trim_result.body_pitch_rad)
+    ff_points = _trimmed_points(gains, trim_result)
+    try:
+        window = _pitch_window(veh, gains, ff_points, s)
+    except ClearanceError as exc:
+        return _collided(trim_result, df, th_cmd, str(model), gains, s, str(exc), time.perf_counter() - t_start)
 
     def run(stop_when_steady: bool, length: int | None) -> tuple[Any, _Monitor, _Stop | None, Any]:
-        pitch_ctrl, ctrl = _make_controller(trim_result, gains, th_cmd, df, s)
+        pitch_ctrl, ctrl = _make_controller(trim_result, gains, th_cmd, df, s, ff_points, window)
         mon = _Monitor(ctrl, pitch_ctrl, th_cmd, s, stop_when_steady, length)
         aero = make_model(model, veh, **(model_options or {}))
         if s.planar:
@@ -879,6 +1048,9 @@ def climb(
             )
         except _Stop as exc:
             stop = exc
+            partial = getattr(exc, "partial_history", None)
+            if keep_history and partial is not None and partial.n_wingbeats == len(mon.rows["t_end"]):
+                hist = partial  # the run up to the wingbeat that stopped it: no second flight needed
         except SolverError as exc:
             stop = _Stop("solver", len(mon.rows["t_end"]), f"the simulation diverged: {exc}")
         if hist is not None and hist.n_wingbeats > len(mon.rows["t_end"]):
@@ -891,7 +1063,7 @@ def climb(
                     t_start=hist["wb_t_start"][k],
                     t_end=hist["wb_t_end"][k],
                 ),
-                hist["inputs"][-1] - np.array([0.0, 0.0, 0.0, veh.kinematics.frequency]),
+                hist["inputs"][-1] - np.array([0.0, 0.0, 0.0, veh.kinematics.frequency, 0.0]),
             )
         return hist, mon, stop, pitch_ctrl
 
@@ -921,6 +1093,7 @@ def climb(
             "power_w",
             "pitch_rad",
             "phi0_rad",
+            "pitch_input_rad",
             "settling_time_s",
             "overshoot",
             "momentum_power_w",
@@ -936,7 +1109,9 @@ def climb(
         res_kw["forward_speed_m_s"] = float(a["v_G"][kk, 0])
         res_kw["power_w"] = float(a["power_positive"][kk])
         res_kw["pitch_rad"] = float(a["euler"][kk, 1])
-        res_kw["phi0_rad"] = float(clog[min(kk, len(clog) - 1)]["phi0"]) if clog else 0.0
+        held = float(clog[min(kk, len(clog) - 1)]["phi0"]) if clog else 0.0  # the pitch channel's output
+        res_kw["pitch_input_rad"] = held
+        res_kw["phi0_rad"] = held if input_of(s.pitch_input) == "phi0" else 0.0
         res_kw["settling_time_s"], res_kw["overshoot"] = _pitch_response(a, theta_hover, th_cmd, s)
     if failure is None:
         pitch_err = None if res_kw["pitch_rad"] is None else abs(res_kw["pitch_rad"] - th_cmd)
@@ -944,7 +1119,8 @@ def climb(
             if sat_frac > 0.5 or (pitch_err is not None and pitch_err > s.pitch_tol and sat_frac > 0):
                 failure = "no_control_authority"
                 reason = (
-                    f"the sweep bias is saturated at {math.degrees(s.phi0_limit):.0f} deg in "
+                    f"the sweep bias is saturated at its limits [{math.degrees(window[0]):.1f}, "
+                    f"{math.degrees(window[1]):.1f}] deg (clearance window and phi0_limit) in "
                     f"{sat_frac:.0%} of the last {W} wingbeats and the pitch is "
                     f"{math.degrees(res_kw['pitch_rad']):.2f} deg against a command of "
                     f"{math.degrees(th_cmd):.2f} deg: no control authority"
@@ -984,6 +1160,10 @@ def climb(
                     f"physical floor violated: EPA {epa:.6g} J/m < m g = {weight:.6g} N "
                     f"(df {df}, theta_cmd {th_cmd}): the energy bookkeeping is wrong"
                 )
+    flown = history_clearance(veh, hist) if hist is not None else None
+    if flown is not None and not flown.clears(s.clearance_margin_m) and failure is None:
+        failure, reason = "wings_collide", f"the flown kinematics: {flown.reason(s.clearance_margin_m)}"
+        res_kw["epa_j_per_m"] = None
     return ClimbResult(
         df_hz=df,
         theta_cmd_rad=th_cmd,
@@ -996,6 +1176,9 @@ def climb(
         steady=steady_k is not None,
         failure=failure,
         reason=reason,
+        clearance=flown,
+        pitch_input=s.pitch_input,
+        pitch_window_rad=window,
         steady_from_wingbeat=steady_k,
         wingbeats=nwb,
         saturated_fraction=sat_frac,
@@ -1006,6 +1189,58 @@ def climb(
         controller_log=list(clog),
         averages=a,
         **res_kw,
+    )
+
+
+def _collided(
+    trim_result: Any,
+    df: float,
+    th_cmd: float,
+    model: str,
+    gains: Any,
+    s: ClimbSettings,
+    why: str,
+    wall_time_s: float,
+) -> ClimbResult:
+    """The result of a climb that is not flown: its trimmed inputs would make the wings collide."""
+    veh = trim_result.vehicle
+    nothing = dict.fromkeys(
+        (
+            "epa_j_per_m",
+            "climb_rate_m_s",
+            "forward_speed_m_s",
+            "power_w",
+            "pitch_rad",
+            "phi0_rad",
+            "pitch_input_rad",
+            "settling_time_s",
+            "overshoot",
+            "momentum_power_w",
+            "momentum_epa_j_per_m",
+            "figure_of_merit",
+            "epa_over_mg",
+        )
+    )
+    return ClimbResult(
+        df_hz=df,
+        theta_cmd_rad=th_cmd,
+        model=model,
+        frequency_hz=float(veh.kinematics.frequency + df),
+        hover_frequency_hz=float(veh.kinematics.frequency),
+        hover_pitch_rad=float(trim_result.body_pitch_rad),
+        mass_kg=float(veh.total_mass),
+        weight_n=float(veh.weight),
+        steady=False,
+        failure="wings_collide",
+        reason=why,
+        pitch_input=s.pitch_input,
+        steady_from_wingbeat=None,
+        wingbeats=0,
+        saturated_fraction=0.0,
+        gains=gains,
+        settings=s,
+        wall_time_s=wall_time_s,
+        **nothing,
     )
 
 

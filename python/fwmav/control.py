@@ -63,12 +63,14 @@ from typing import Any, Protocol
 import numpy as np
 
 from fwmav.errors import ConfigError, SolverError, invalid
-from fwmav.kinematics import KinematicInputs
+from fwmav.kinematics import INPUT_NAMES, KinematicInputs
 
 #: default saturation of the sweep bias, rad (see the module docstring)
 PHI0_LIMIT = math.radians(30.0)
-#: default command-shaping ramp, wingbeats
-RAMP_WINGBEATS = 30
+#: default command-shaping ramp, wingbeats. Measured on the built-in hawkmoth's quasi-steady EPA grid (Δf 1-7 Hz x
+#: θ_cmd 0-0.6 rad, pitch held by the incidence asymmetry with seven design points): with a 30-wingbeat ramp the
+#: climbs at Δf >= 4 Hz diverge during the transition (9 of 28), with 60 every climb is steady
+RAMP_WINGBEATS = 60
 #: pole-placement shape: damping ratio of the complex pair and ratio of the real pole to ω
 ZETA = 0.7
 REAL_POLE_RATIO = 1.0
@@ -78,6 +80,22 @@ FALLBACK_BANDWIDTH_DIVISOR = 25.0
 BLEND_MEAN = 0.5
 
 LONGITUDINAL_STATES = ("u", "w", "q", "theta")
+
+
+#: the inputs a pitch channel may act through: the sweep bias (paper Eq. 10) or the half-stroke incidence asymmetry
+#: of the forward-flight gait (:mod:`fwmav.kinematics`)
+PITCH_INPUTS = ("phi0", "incidence_asymmetry")
+
+
+def phi0_bounds(phi0_limit: float, phi0_window: tuple[float, float] | None) -> tuple[float, float]:
+    """The sweep-bias range (rad) a pitch channel may command: ``±phi0_limit``, narrowed to ``phi0_window`` (the
+    clearance window of :func:`fwmav.clearance.input_window` at the operating point) when one is given."""
+    lo, hi = -phi0_limit, phi0_limit
+    if phi0_window is not None:
+        lo, hi = max(lo, float(phi0_window[0])), min(hi, float(phi0_window[1]))
+        if not lo <= hi:
+            raise invalid("phi0_window", phi0_window, f"a range that meets [-{phi0_limit}, {phi0_limit}] rad")
+    return lo, hi
 
 
 def pitch_rate_nose_up(omega_b: np.ndarray) -> float:
@@ -173,7 +191,7 @@ class ComposedController:
                         [type(c).__name__ for c in channels],
                         f"channels owning distinct input fields ({f!r} is owned twice)",
                     )
-                if f not in ("phi0", "dphi_amp", "dalpha0", "delta_frequency"):
+                if f not in INPUT_NAMES:
                     raise invalid("controller channel field", f, "a KinematicInputs field")
                 seen[f] = i
         self.channels = list(channels)
@@ -242,14 +260,17 @@ class PitchController:
 
     ``theta_cmd``: target pitch (rad, nose-up); ``theta_start``: the pitch the command ramps from (default: the
     first averaged pitch seen); ``phi0_trim``: the φ0 offset added to the PID output (0: the trim's sweep bias
-    is already in the vehicle's kinematics); ``phi0_limit``: saturation (rad) of the PID output plus offset.
-    The log (``log``, one dict per wingbeat) records what the controller saw and did."""
+    is already in the vehicle's kinematics); ``phi0_limit``: saturation (rad) of the PID output plus offset;
+    ``phi0_window``: the clearance window (rad, ``(low, high)``) that narrows it, so the wings never come closer
+    than the clearance margin (:func:`phi0_bounds`). The log (``log``, one dict per wingbeat) records what the
+    controller saw and did."""
 
     gains: PitchGains
     theta_cmd: float
     theta_start: float | None = None
     ramp_wingbeats: int = RAMP_WINGBEATS
     phi0_limit: float = PHI0_LIMIT
+    phi0_window: tuple[float, float] | None = None
     phi0_trim: float = 0.0
     u_ref: float = 0.0
     owns: tuple[str, ...] = ("phi0",)
@@ -263,6 +284,7 @@ class PitchController:
                 raise invalid(name, v, "a finite number (rad)")
         if not (0 < self.phi0_limit <= math.pi / 2):
             raise invalid("phi0_limit", self.phi0_limit, "a sweep-bias limit in (0, pi/2] rad")
+        phi0_bounds(self.phi0_limit, self.phi0_window)
         if int(self.ramp_wingbeats) != self.ramp_wingbeats or self.ramp_wingbeats < 0:
             raise invalid("ramp_wingbeats", self.ramp_wingbeats, "an integer >= 0")
 
@@ -290,12 +312,14 @@ class PitchController:
         z_try = self.integral + T * e
         du = float(avg.v_G[0]) - self.u_ref
         raw = self.phi0_trim + g.k1 * (rate_cmd - q) + g.k2 * e + g.k3 * z_try + g.ku * du
-        saturated = abs(raw) > self.phi0_limit
-        if saturated and g.k3 * T * e * raw > 0:
-            z_try = self.integral  # conditional integration: do not wind up further into saturation
+        lo, hi = phi0_bounds(self.phi0_limit, self.phi0_window)
+        saturated = not lo <= raw <= hi
+        # conditional integration: do not wind up further into saturation
+        if saturated and g.k3 * T * e * (raw - 0.5 * (lo + hi)) > 0:
+            z_try = self.integral
             raw = self.phi0_trim + g.k1 * (rate_cmd - q) + g.k2 * e + g.k3 * z_try + g.ku * du
         self.integral = z_try
-        phi0 = float(np.clip(raw, -self.phi0_limit, self.phi0_limit))
+        phi0 = float(np.clip(raw, lo, hi))
         self.log.append(
             {
                 "wingbeat": int(avg.index),
@@ -307,7 +331,7 @@ class PitchController:
                 "integral": self.integral,
                 "phi0_raw": float(raw),
                 "phi0": phi0,
-                "saturated": float(abs(raw) > self.phi0_limit),
+                "saturated": float(not lo <= raw <= hi),
             }
         )
         return {"phi0": phi0}
@@ -437,6 +461,7 @@ class LQIPitchController:
     theta_start: float | None = None
     ramp_wingbeats: int = RAMP_WINGBEATS
     phi0_limit: float = PHI0_LIMIT
+    phi0_window: tuple[float, float] | None = None
     u_ref: float = 0.0
     owns: tuple[str, ...] = ("phi0",)
     integral: float = 0.0
@@ -468,12 +493,13 @@ class LQIPitchController:
         dz = -T * x[3]
         K = self.gains.K
         raw = float(-(K[:4] @ xi1 + K[4] * self._u1 + K[5] * (self.integral + dz)))
-        sat = abs(raw) > self.phi0_limit
-        if not (sat and -K[5] * dz * raw > 0):
+        lo, hi = phi0_bounds(self.phi0_limit, self.phi0_window)
+        sat = not lo <= raw <= hi
+        if not (sat and -K[5] * dz * (raw - 0.5 * (lo + hi)) > 0):
             self.integral += dz
         else:
             raw = float(-(K[:4] @ xi1 + K[4] * self._u1 + K[5] * self.integral))
-        phi0 = float(np.clip(raw, -self.phi0_limit, self.phi0_limit))
+        phi0 = float(np.clip(raw, lo, hi))
         self._u2, self._u1 = self._u1, phi0
         self.log.append(
             {
@@ -540,6 +566,8 @@ class WingbeatMap:
     T: float
     source: str
     runs: int = 0
+    #: the control input φ of the map (:data:`PITCH_INPUTS`)
+    input_name: str = "phi0"
 
     @classmethod
     def from_continuous(cls, A: np.ndarray, B: np.ndarray, T: float, source: str) -> WingbeatMap:
@@ -610,9 +638,10 @@ def identify_wingbeat_map(
     *,
     model: Any = None,
     steps_per_wingbeat: int | None = None,
+    input_name: str = "phi0",
 ) -> WingbeatMap:
     """Identify the :class:`WingbeatMap` at ``trim_result`` from its periodic initial state
-    (:func:`identify_wingbeat_map_at`)."""
+    (:func:`identify_wingbeat_map_at`, with the control input ``input_name``)."""
     st = trim_result.initial_state
     if st is None:
         raise SolverError("the trim has no periodic initial state (run it with periodic='shooting' or 'estimate')")
@@ -626,6 +655,7 @@ def identify_wingbeat_map(
         steps_per_wingbeat=N,
         model_options=(settings.model_options or None) if isinstance(aero, str) else None,
         label=f"the {trim_result.speed_m_s:g} m/s trim",
+        input_name=input_name,
     )
 
 
@@ -639,6 +669,7 @@ def identify_wingbeat_map_at(
     model_options: dict[str, Any] | None = None,
     label: str = "",
     central: bool = True,
+    input_name: str = "phi0",
 ) -> WingbeatMap:
     """The :class:`WingbeatMap` about the wingbeat that starts at ``state`` with ``inputs`` held (a periodic
     trim state, or any state: then the linearisation is about that wingbeat's trajectory), by central
@@ -646,7 +677,10 @@ def identify_wingbeat_map_at(
     the input blend are exact, not modelled): steps 0.02 m/s (u, w), 0.2 rad/s (q), 0.3° (θ) on one-wingbeat
     runs; 0.5° of sweep bias held over one wingbeat, and blended in over the second wingbeat of two-wingbeat
     runs. 14 runs, 18 wingbeats in all; ``central=False``: forward differences, 8 runs, 10 wingbeats (the averaged
-    dynamics are smooth: the two agree to about 1 % at the hover trim)."""
+    dynamics are smooth: the two agree to about 1 % at the hover trim). ``input_name``: the control input whose
+    0.5° steps give Γ and D (:data:`PITCH_INPUTS`: the sweep bias 'phi0', default, or 'incidence_asymmetry')."""
+    if input_name not in PITCH_INPUTS:
+        raise invalid("input_name", input_name, f"one of {', '.join(PITCH_INPUTS)}")
     from fwmav.frames import R_G_b_from_euler, euler_from_R_G_b
     from fwmav.simulate import simulate
 
@@ -656,6 +690,8 @@ def identify_wingbeat_map_at(
     att0 = euler_from_R_G_b(st.R_G_b)
     x0 = _state_vector(st.v_G, st.omega_b, att0[1])
     runs = 0
+
+    u0 = float(getattr(base, input_name))
 
     def make(x: np.ndarray) -> Any:
         from fwmav.simulate import State
@@ -673,7 +709,7 @@ def identify_wingbeat_map_at(
         if blend is not None:
 
             def ctrl(avg: Any, inp: KinematicInputs) -> KinematicInputs | None:
-                return inp.replace(phi0=base.phi0 + blend) if avg.index == 0 else None
+                return inp.replace(**{input_name: u0 + blend}) if avg.index == 0 else None
 
         h = simulate(
             vehicle,
@@ -681,7 +717,7 @@ def identify_wingbeat_map_at(
             make(x),
             wingbeats=1 if blend is None else 2,
             steps_per_wingbeat=N,
-            inputs=base.replace(phi0=base.phi0 + phi),
+            inputs=base.replace(**{input_name: u0 + phi}),
             controller=ctrl,
             model_options=model_options,
         )
@@ -730,8 +766,10 @@ def identify_wingbeat_map_at(
         Gb,
         Db,
         1.0 / f,
-        f"identified from free flights at {label or 'the given state'} ({name}, {N} steps/wingbeat)",
+        f"identified from free flights at {label or 'the given state'} ({name}, {N} steps/wingbeat, input "
+        f"{input_name})",
         runs,
+        input_name,
     )
 
 
@@ -899,8 +937,9 @@ def gains_for_trim(
 @dataclass
 class SchedulePoint:
     """One design point of a gain schedule: ramp progress ``sigma`` (0 hover, 1 the target climb), the trimmed
-    averages there (``u``, ``w`` m/s, ``theta`` rad), the sweep bias ``phi0`` (rad, on top of the hover trim's)
-    and the LQI gains designed on the wingbeat map about it."""
+    averages there (``u``, ``w`` m/s, ``theta`` rad), the sweep bias ``phi0`` and the incidence asymmetry
+    ``incidence_asymmetry`` (rad, on top of the hover trim's kinematics: the climb trim's inputs) and the LQI gains
+    designed on the wingbeat map about it."""
 
     sigma: float
     u: float
@@ -909,6 +948,7 @@ class SchedulePoint:
     phi0: float
     gains: LQIGains
     converged: bool = True
+    incidence_asymmetry: float = 0.0
 
     def as_dict(self) -> dict[str, Any]:
         return {
@@ -917,6 +957,7 @@ class SchedulePoint:
             "w_m_s": self.w,
             "theta_rad": self.theta,
             "phi0_rad": self.phi0,
+            "incidence_asymmetry_rad": self.incidence_asymmetry,
             "converged": self.converged,
             "gains": self.gains.as_dict(),
         }
@@ -945,6 +986,11 @@ class ScheduledLQIGains:
     def final(self) -> LQIGains:
         return self.points[-1].gains
 
+    @property
+    def input_name(self) -> str:
+        """The control input the schedule's maps and gains act through (:data:`PITCH_INPUTS`)."""
+        return self.points[-1].gains.wmap.input_name
+
     k1 = property(lambda self: self.final.k1)
     k2 = property(lambda self: self.final.k2)
     k3 = property(lambda self: self.final.k3)
@@ -969,7 +1015,8 @@ class ScheduledLQIGains:
         b = pts[min(i + 1, len(pts) - 1)]
         lam = 0.0 if b.sigma == a.sigma else (sg - a.sigma) / (b.sigma - a.sigma)
         K = (1 - lam) * a.gains.K + lam * b.gains.K
-        ref = {n: (1 - lam) * getattr(a, n) + lam * getattr(b, n) for n in ("u", "w", "theta", "phi0")}
+        names = ("u", "w", "theta", "phi0", "incidence_asymmetry")
+        ref = {n: (1 - lam) * getattr(a, n) + lam * getattr(b, n) for n in names}
         return K, (a if lam < 0.5 else b), ref
 
     def as_dict(self) -> dict[str, Any]:
@@ -991,7 +1038,8 @@ class ScheduledLQIGains:
             k = ", ".join(f"{v:+.4f}" for v in p.gains.K)
             lines.append(
                 f"  sigma {p.sigma:.2f}: u {p.u:.3f} m/s, w {p.w:.3f} m/s, theta {math.degrees(p.theta):.2f} "
-                f"deg, phi0 {math.degrees(p.phi0):.2f} deg; K = [{k}]; spectral radius "
+                f"deg, phi0 {math.degrees(p.phi0):.2f} deg, incidence asymmetry "
+                f"{math.degrees(p.incidence_asymmetry):.2f} deg; K = [{k}]; spectral radius "
                 f"{p.gains.spectral_radius:.4f}" + ("" if p.converged else " (trim NOT converged)")
             )
         return "\n".join(lines)
@@ -1031,11 +1079,15 @@ class ScheduledLQIPitchController:
     with the nearest design point's wingbeat map (as :class:`LQIPitchController`), integral of the pitch error,
     ``φ0 = φ0_ref - K(σ) [ξ̂_{k+1}, φ_{k-1} - φ0_ref, z_k]``, saturation ``phi0_limit`` with conditional
     integration. ``turning``: measure in the heading frame with the Euler pitch rate
-    (:func:`longitudinal_measurement`; the spiral climb, :mod:`fwmav.spiral`), default the planar measurement."""
+    (:func:`longitudinal_measurement`; the spiral climb, :mod:`fwmav.spiral`), default the planar measurement.
+    The channel acts through the input of its schedule's wingbeat maps (``gains.input_name``, :data:`PITCH_INPUTS`)
+    and owns it; ``phi0_window`` is then that input's clearance window (rad, absolute), ``phi0_limit`` its outer
+    limit."""
 
     gains: ScheduledLQIGains
     ramp_wingbeats: int = RAMP_WINGBEATS
     phi0_limit: float = PHI0_LIMIT
+    phi0_window: tuple[float, float] | None = None
     turning: bool = False
     owns: tuple[str, ...] = ("phi0",)
     integral: float = 0.0
@@ -1053,6 +1105,9 @@ class ScheduledLQIPitchController:
         th0, th1 = self.gains.points[0].theta, self.gains.theta_cmd
         return th0 + (th1 - th0) * sg, (th1 - th0) * dsg
 
+    def __post_init__(self) -> None:
+        self.owns = (self.gains.input_name,)
+
     def _deviation(self, avg: Any) -> tuple[np.ndarray, np.ndarray, SchedulePoint, dict[str, float], float, float]:
         sg, _ = ramp_progress(int(avg.index), self.ramp_wingbeats)
         K, near, ref = self.gains.at(sg)
@@ -1064,19 +1119,21 @@ class ScheduledLQIPitchController:
     def update(self, avg: Any, inputs: KinematicInputs) -> dict[str, float]:
         x, K, near, ref, cmd, T = self._deviation(avg)
         m = near.gains.wmap
-        p0 = ref["phi0"]
+        name = self.gains.input_name
+        p0 = ref[name]
         u1, u2 = self._u1 - p0, self._u2 - p0
         xi = np.linalg.solve(m.C, x - m.Df * u2 - m.Db * (u1 - u2))
         xi1 = m.Phi @ xi + m.Gf * u2 + m.Gb * (u1 - u2)
         dz = -T * x[3]
         raw = float(p0 - (K[:4] @ xi1 + K[4] * u1 + K[5] * (self.integral + dz)))
-        sat = abs(raw) > self.phi0_limit
+        lo, hi = phi0_bounds(self.phi0_limit, self.phi0_window)
+        sat = not lo <= raw <= hi
         if not (sat and -K[5] * dz * (raw - p0) > 0):
             self.integral += dz
         else:
             raw = float(p0 - (K[:4] @ xi1 + K[4] * u1 + K[5] * self.integral))
-        phi0 = float(np.clip(raw, -self.phi0_limit, self.phi0_limit))
-        self._u2, self._u1 = self._u1, phi0
+        out = float(np.clip(raw, lo, hi))
+        self._u2, self._u1 = self._u1, out
         self.log.append(
             {
                 "wingbeat": int(avg.index),
@@ -1085,13 +1142,14 @@ class ScheduledLQIPitchController:
                 "q": float(x[2]),
                 "theta_cmd": cmd,
                 "integral": self.integral,
+                "input": name,
                 "phi0_raw": raw,
-                "phi0": phi0,
+                "phi0": out,
                 "phi0_ref": p0,
                 "saturated": float(sat),
             }
         )
-        return {"phi0": phi0}
+        return {name: out}
 
 
 def lqi_gains_for(
@@ -1124,6 +1182,8 @@ __all__ = [
     "ScheduledLQIGains",
     "ScheduledLQIPitchController",
     "FrequencyRamp",
+    "phi0_bounds",
+    "PITCH_INPUTS",
     "ramp_progress",
     "PHI0_LIMIT",
     "RAMP_WINGBEATS",

@@ -1,8 +1,8 @@
 """The climbing-trajectory design (paper §4): the EPA grid over (Δf, θ_cmd), its constraints and the chosen point.
 
 Pipeline (:func:`run_design`, the ``fwmav design`` command): hover trim, cruise trim at 3 m/s (the reference of the
-power constraint), the controllers at hover (:func:`hover_control`: the paper's Eq.-10 gains, reported, and the
-hover design point of every climb's LQI gain schedule), the grid of climbs
+power constraint, :func:`cruise_trim`), the controllers at hover (:func:`hover_control`: the paper's Eq.-10 gains,
+reported, and the hover design point of every climb's LQI gain schedule), the grid of climbs
 (:func:`run_grid` through the resumable sweep runner :func:`fwmav.sweep.run_sweep`), the constraints, the designed
 point, its trajectory (re-simulated and plotted), a summary table, the figures and ``summary.json``.
 
@@ -15,7 +15,20 @@ Constraints (paper Eqs. 13-15), evaluated on every grid point (:func:`evaluate_c
   (``power_limit_factor``, ``fwmav design --power-limit-factor``) because it decides feasibility: with the built-in
   hawkmoth the models' 3 m/s cruise is cheap (quasi-steady ~0.4 of the hover power), so at the paper's factor
   Eq. 15 can exclude every climb. When it does, :func:`choose_design` says so and names the smallest factor that
-  would admit the cheapest steady climb; nothing is chosen behind the user's back;
+  would admit the cheapest steady climb; nothing is chosen behind the user's back. Like with like: P is the power
+  of a free flight (the simulated climb), so P_cruise is too: the cruise is trimmed with the hover trim's settings,
+  whose periodic free-flight stage (:class:`fwmav.trim.TrimSettings` ``periodic``, the quasi-steady default) takes
+  its power over a periodic free wingbeat (built-in quasi-steady hawkmoth, 16 steps per wingbeat: 125.7 mW against
+  the tethered stage's 122.5 mW);
+  every printed ratio names the stages it compares (:func:`power_basis`, e.g. "climb (free flight) / cruise (free
+  flight, 3 m/s)"; a model whose trim stops at the tethered stage, the UVLM's default, says "cruise (tethered)");
+- the wings keep their clearance over the whole recorded flight: :func:`fwmav.clearance.history_clearance` on the
+  climb's History (its recorded wing angles and phases, not the command) at least ``clearance_margin_m`` (default
+  :data:`fwmav.clearance.DEFAULT_MARGIN_M`, ``fwmav design --clearance-margin-mm``), else the point is infeasible
+  with the reason "wings collide (clearance -x mm at phase y), margin m mm" (or "wing hits the body ...");
+  each grid point's record keeps the measured clearance (``clearance``: gap, phase and wing point of the closest
+  approach, wing-wing and wing-body), so the margin is applied when the constraints are evaluated and can change
+  without recomputing the grid;
 - and the climb itself must be steady (no failure mode of :mod:`fwmav.climb`: diverged, no control authority,
   not steady, not climbing), with EPA ≥ m g (asserted: a violation is a bug, not an infeasible point).
 
@@ -42,8 +55,15 @@ from typing import Any
 
 import numpy as np
 
+from fwmav.clearance import DEFAULT_MARGIN_M, Clearance, Contact
 from fwmav.errors import ConfigError, SolverError, invalid
 
+#: the kind of the grid store's configuration (its fingerprint): every point's record carries the wing clearance
+#: over its recorded flight (:func:`clearance_record`)
+GRID_KIND = "fwmav-climb-grid-2"
+#: earlier kinds, whose points carry no clearance: it needs the flown wing angles, which those points did not keep,
+#: so their folders cannot be resumed or re-evaluated and are refused (:func:`check_grid_folder`)
+OLD_GRID_KINDS = ("fwmav-climb-grid-1",)
 #: relative margin the designed point must keep on the power constraint and the sweep-bias saturation
 MARGIN = 0.10
 #: cruise speed of the power constraint (paper Eq. 15), m/s
@@ -64,9 +84,10 @@ class GridPointFn:
     Holds the hover trim, the shared hover design point of the gain schedule (or the PID gains with
     ``law='pid'``) and the climb settings (all picklable), so each worker designs only its own climb's schedule.
     The result holds the scalars of :meth:`fwmav.climb.ClimbResult.summary` (minus the coordinates), the schedule's
-    design points (``schedule``) and, as arrays stored in the point's ``.npz``, the wingbeat averages of the run
-    (``wb_t_start``, ``wb_t_end``, ``wb_v_G``, ``wb_omega_b``, ``wb_euler``, ``wb_position_G``,
-    ``wb_power_positive``, ``wb_inputs``)."""
+    design points (``schedule``), the wing clearance over the recorded flight (``clearance``,
+    :func:`clearance_record`; the climb keeps its History for it) and, as arrays stored in the point's ``.npz``, the
+    wingbeat averages of the run (``wb_t_start``, ``wb_t_end``, ``wb_v_G``, ``wb_omega_b``, ``wb_euler``,
+    ``wb_position_G``, ``wb_power_positive``, ``wb_inputs``)."""
 
     hover: Any
     control: Any
@@ -87,13 +108,16 @@ class GridPointFn:
                 sigmas=s.schedule_points,
                 steps_per_wingbeat=s.steps_per_wingbeat,
                 hover_point=self.control,
+                pitch_input=s.pitch_input,
+                clearance_margin_m=s.clearance_margin_m,
             )
         else:
             gains = self.control
-        r = climb(self.hover, df, th, model=self.model, gains=gains, settings=s, keep_history=False)
+        r = climb(self.hover, df, th, model=self.model, gains=gains, settings=s, keep_history=True)
         out = r.summary()
         for k in ("df_hz", "theta_cmd_rad"):
             out.pop(k, None)
+        out["clearance"] = clearance_record(self.hover.vehicle, r.history)
         if hasattr(gains, "points"):
             out["schedule"] = [
                 {k: v for k, v in p.as_dict().items() if k != "gains"}
@@ -103,6 +127,59 @@ class GridPointFn:
         for name, arr in r.averages.items():
             out[f"wb_{name}"] = np.asarray(arr)
         return out
+
+
+def clearance_record(vehicle: Any, history: Any) -> dict[str, Any] | None:
+    """The wing clearance of a flown climb as stored with its grid point: :meth:`fwmav.clearance.Clearance.as_dict`
+    of :func:`fwmav.clearance.history_clearance` (wing-wing and wing-body: ``gap_mm``, ``phase``,
+    ``span_fraction``, ``chord_fraction``, ``side``) plus ``minimum_mm`` (the smaller gap) and ``samples`` (time
+    samples checked). None without a history (a run that diverged keeps none)."""
+    from fwmav.clearance import history_clearance
+
+    if history is None:
+        return None
+    c = history_clearance(vehicle, history)
+    return {**c.as_dict(), "minimum_mm": c.minimum_m * 1e3, "samples": int(np.asarray(history.phase).shape[0])}
+
+
+def clearance_from_record(record: Any) -> Clearance:
+    """The :class:`fwmav.clearance.Clearance` of a stored :func:`clearance_record`."""
+    try:
+        contacts = [
+            Contact(
+                float(d["gap_mm"]) * 1e-3,
+                float(d["phase"]),
+                float(d["span_fraction"]),
+                float(d["chord_fraction"]),
+                str(d["side"]),
+            )
+            for d in (record["wing_wing"], record["wing_body"])
+        ]
+    except (KeyError, TypeError, ValueError):
+        raise invalid(
+            "clearance record",
+            record,
+            "wing_wing and wing_body with gap_mm, phase, span_fraction, chord_fraction, side",
+        ) from None
+    return Clearance(*contacts)
+
+
+def check_clearance_margin(margin_m: Any) -> float:
+    """The clearance margin (m) as a float: finite and >= 0."""
+    if isinstance(margin_m, bool) or not (
+        isinstance(margin_m, (int, float)) and math.isfinite(margin_m) and margin_m >= 0
+    ):
+        raise invalid("clearance_margin_m", margin_m, "a clearance in m >= 0 (default 0.0005)")
+    return float(margin_m)
+
+
+_STAGE_TEXT = {"free-flight": "free flight", "tethered": "tethered"}
+
+
+def power_basis(cruise_stage: str = "free-flight", cruise_speed: float = CRUISE_SPEED) -> str:
+    """Which stages Eq. 15's ratio compares: the climbs are free flights; the cruise power comes from its trim's
+    final stage (:attr:`fwmav.trim.TrimResult.stage`), e.g. ``"climb (free flight) / cruise (free flight, 3 m/s)"``."""
+    return f"climb (free flight) / cruise ({_STAGE_TEXT.get(cruise_stage, cruise_stage)}, {cruise_speed:g} m/s)"
 
 
 def default_theta_range(theta_hover: float, step: float = THETA_STEP) -> np.ndarray:
@@ -129,15 +206,25 @@ def check_grid(df: np.ndarray, theta: np.ndarray, hover_frequency: float) -> Non
             raise invalid("--theta-cmd", float(v), "pitch commands within (-90, 90) deg")
 
 
-def hover_control(hover: Any, *, steps_per_wingbeat: int | None = None) -> tuple[Any, Any, Any]:
-    """The controllers at the hover trim, from one identified wingbeat map
-    (:func:`fwmav.control.identify_wingbeat_map`): the paper's Eq.-10 PID gains
+def hover_control(
+    hover: Any, *, steps_per_wingbeat: int | None = None, pitch_input: str = "incidence_asymmetry"
+) -> tuple[Any, Any, Any]:
+    """The controllers at the hover trim, from identified wingbeat maps
+    (:func:`fwmav.control.identify_wingbeat_map`): the paper's Eq.-10 PID gains on the sweep-bias map
     (:func:`fwmav.control.design_pitch_gains`, reported for reference) and the LQI design point σ = 0 shared by
-    every climb's gain schedule. Returns ``(pid_gains, hover_point, wingbeat_map)``."""
+    every climb's gain schedule, on the map of the climbs' ``pitch_input`` (:data:`fwmav.climb.PITCH_INPUTS`).
+    Returns ``(pid_gains, hover_point, wingbeat_map of the pitch input)``."""
+    from fwmav.climb import input_of
     from fwmav.control import SchedulePoint, design_lqi, design_pitch_gains, identify_wingbeat_map
 
-    wmap = identify_wingbeat_map(hover, steps_per_wingbeat=steps_per_wingbeat)
-    pid = design_pitch_gains(wmap)
+    name = input_of(pitch_input)
+    phi_map = identify_wingbeat_map(hover, steps_per_wingbeat=steps_per_wingbeat)
+    wmap = (
+        phi_map
+        if name == "phi0"
+        else identify_wingbeat_map(hover, steps_per_wingbeat=steps_per_wingbeat, input_name=name)
+    )
+    pid = design_pitch_gains(phi_map)
     pa = (hover.periodic or {}).get("first_wingbeat_averages", {})
     point = SchedulePoint(
         0.0,
@@ -171,7 +258,7 @@ def sweep_config(hover: Any, control: Any, settings: Any, model: str, law: str =
     k = v.kinematics
     ctrl = control.gains.K.tolist() if hasattr(control, "gains") else [control.k1, control.k2, control.k3, control.ku]
     return {
-        "kind": "fwmav-climb-grid-1",
+        "kind": GRID_KIND,
         "vehicle": {
             "name": v.name,
             "source": v.source,
@@ -203,6 +290,26 @@ def sweep_config(hover: Any, control: Any, settings: Any, model: str, law: str =
     }
 
 
+def check_grid_folder(out_dir: str | Path, field_name: str = "grid folder") -> None:
+    """Refuse a folder holding a grid of an earlier kind (:data:`OLD_GRID_KINDS`), whose points carry no wing
+    clearance, with a message saying so (a folder of another configuration is refused by the store's fingerprint
+    check; a new or empty folder passes)."""
+    from fwmav.store import DB_NAME, ResultStore
+
+    folder = Path(out_dir)
+    if not (folder / DB_NAME).is_file():
+        return
+    with ResultStore(folder) as store:  # read-only: no key names, no config
+        kind = store.config.get("kind")
+    if kind in OLD_GRID_KINDS:
+        raise invalid(
+            field_name,
+            str(folder),
+            f"a climb grid of kind {GRID_KIND!r} (this folder's is {kind!r}: its points carry no wing clearance, "
+            "which needs the flown wing angles they did not keep; write the grid to a new folder, or delete this one)",
+        )
+
+
 def run_grid(
     hover: Any,
     df_values: np.ndarray,
@@ -222,7 +329,7 @@ def run_grid(
     :class:`fwmav.sweep.SweepResult`. ``control``: the hover design point of the schedule (``law='lqi'``) or the
     PID gains (``law='pid'``); default from :func:`hover_control`. The folder's fingerprint is
     :func:`sweep_config`: a folder made for another vehicle, model, controller or settings raises
-    :class:`ConfigError`."""
+    :class:`ConfigError`, and so does one of an earlier grid kind (:func:`check_grid_folder`)."""
     from fwmav.climb import LAWS, ClimbSettings
     from fwmav.sweep import grid_points, run_sweep
 
@@ -231,9 +338,12 @@ def run_grid(
     df_values = np.asarray(df_values, dtype=float)
     theta_values = np.asarray(theta_values, dtype=float)
     check_grid(df_values, theta_values, hover.frequency_hz)
+    check_grid_folder(out_dir)
     settings = settings or ClimbSettings()
     if control is None:
-        pid, point, _ = hover_control(hover, steps_per_wingbeat=settings.steps_per_wingbeat)
+        pid, point, _ = hover_control(
+            hover, steps_per_wingbeat=settings.steps_per_wingbeat, pitch_input=settings.pitch_input
+        )
         control = point if law == "lqi" else pid
     points = grid_points({"df_hz": df_values, "theta_cmd_rad": theta_values})
     fn = GridPointFn(hover, control, settings, model, law)
@@ -255,7 +365,9 @@ def run_grid(
 @dataclass
 class GridPoint:
     """One evaluated grid point (SI; ``None`` where undefined). ``feasible`` and ``reason`` from
-    :func:`evaluate_constraints`; ``margins``: relative margins of the constraints (positive = inside)."""
+    :func:`evaluate_constraints`; ``margins``: relative margins of the constraints (positive = inside);
+    ``clearance_mm``: the smaller of the wing-wing and wing-body clearances over the recorded flight (mm) and
+    ``clearance`` where each is reached (:func:`clearance_record`; None when the run kept no history)."""
 
     df_hz: float
     theta_cmd_rad: float
@@ -273,9 +385,12 @@ class GridPoint:
     settling_time_s: float | None = None
     overshoot: float | None = None
     phi0_rad: float | None = None
+    pitch_input_rad: float | None = None
     pitch_rad: float | None = None
     margins: dict[str, float] = field(default_factory=dict)
     has_margin: bool = False
+    clearance_mm: float | None = None
+    clearance: dict[str, Any] | None = None
 
     def as_dict(self) -> dict[str, Any]:
         d = dict(self.__dict__)
@@ -291,10 +406,17 @@ def evaluate_constraints(
     phi0_limit: float,
     pitch_tol: float,
     power_limit_factor: float = POWER_LIMIT_FACTOR,
+    clearance_margin_m: float = DEFAULT_MARGIN_M,
+    basis: str | None = None,
 ) -> list[GridPoint]:
     """The constraints of the paper (module docstring) on the stored rows of a grid sweep; Eq. 15 with
-    ``P < power_limit_factor * cruise_power``."""
+    ``P < power_limit_factor * cruise_power``, its reasons naming the stages compared (``basis``, default
+    :func:`power_basis`); the wing clearance of each row's record (:func:`clearance_record`) at least
+    ``clearance_margin_m`` (m). A done row whose ``clearance`` is None while its climb has no failure (no history to
+    check) is infeasible; rows without the key (hand-made rows) are not checked for clearance."""
     check_power_limit_factor(power_limit_factor)
+    margin = check_clearance_margin(clearance_margin_m)
+    basis = basis or power_basis()
     out = []
     p_max = power_limit_factor * cruise_power
     for row in rows:
@@ -320,6 +442,15 @@ def evaluate_constraints(
         failure = row.get("failure")
         if failure:
             reasons.append(f"{failure}: {row.get('reason')}")
+        clearance_mm = None
+        record = row.get("clearance")
+        if record is not None:
+            c = clearance_from_record(record)
+            clearance_mm = c.minimum_m * 1e3
+            if not c.clears(margin):
+                reasons.append(c.reason(margin))
+        elif "clearance" in row and not failure:
+            reasons.append("wing clearance not measured: the climb kept no recorded history")
         if not (DF_MIN - 1e-9 <= df <= DF_MAX + 1e-9):
             reasons.append(f"Eq. 13: df = {df:g} Hz outside [{DF_MIN:g}, {DF_MAX:g}] Hz")
         if not (-1e-12 <= th <= hover_pitch + 1e-12):
@@ -330,15 +461,22 @@ def evaluate_constraints(
         P = row.get("power_w")
         epa = row.get("epa_j_per_m")
         if failure is None and P is not None and not P < p_max:
-            reasons.append(f"Eq. 15: P = {P * 1e3:.2f} mW >= {power_limit_factor:g} P_cruise = {p_max * 1e3:.2f} mW")
+            reasons.append(
+                f"Eq. 15: P = {P * 1e3:.2f} mW >= {power_limit_factor:g} P_cruise = {p_max * 1e3:.2f} mW ({basis})"
+            )
         if epa is not None and epa < weight * (1 - 1e-9):
             raise ConfigError(f"physical floor violated at df {df}, theta {th}: EPA {epa} < m g {weight}")
         margins: dict[str, float] = {}
         if P is not None:
             margins["power"] = 1.0 - P / p_max
-        phi = row.get("phi0_rad")
-        if phi is not None:
-            margins["sweep_bias"] = 1.0 - abs(phi) / phi0_limit
+        u_pitch, window = row.get("pitch_input_rad"), row.get("pitch_window_rad")
+        if u_pitch is not None and window is not None:
+            # how far the held pitch input stays from the edges of its saturation (the clearance window): 1 at the
+            # middle, 0 at an edge
+            lo, hi = window
+            margins["pitch_input"] = min(u_pitch - lo, hi - u_pitch) / max(0.5 * (hi - lo), 1e-12)
+        elif row.get("phi0_rad") is not None:
+            margins["pitch_input"] = 1.0 - abs(row["phi0_rad"]) / phi0_limit
         pit = row.get("pitch_rad")
         if pit is not None:
             margins["pitch_tracking"] = 1.0 - abs(pit - th) / pitch_tol
@@ -346,7 +484,7 @@ def evaluate_constraints(
         has_margin = (
             feasible
             and margins.get("power", -1) >= MARGIN
-            and margins.get("sweep_bias", -1) >= MARGIN
+            and margins.get("pitch_input", -1) >= MARGIN
             and margins.get("pitch_tracking", -1) >= 0.5
         )
         out.append(
@@ -366,10 +504,13 @@ def evaluate_constraints(
                 figure_of_merit=row.get("figure_of_merit"),
                 settling_time_s=row.get("settling_time_s"),
                 overshoot=row.get("overshoot"),
-                phi0_rad=phi,
+                phi0_rad=row.get("phi0_rad"),
+                pitch_input_rad=u_pitch,
                 pitch_rad=pit,
                 margins=margins,
                 has_margin=has_margin,
+                clearance_mm=clearance_mm,
+                clearance=record,
             )
         )
     return out
@@ -393,17 +534,18 @@ def power_limit_needed(points: list[GridPoint], power_limit_factor: float = POWE
 
 
 def choose_design(
-    points: list[GridPoint], power_limit_factor: float = POWER_LIMIT_FACTOR
+    points: list[GridPoint], power_limit_factor: float = POWER_LIMIT_FACTOR, basis: str | None = None
 ) -> tuple[GridPoint | None, str]:
-    """The designed point by the documented rule (module docstring) and a sentence saying how it was chosen."""
+    """The designed point by the documented rule (module docstring) and a sentence saying how it was chosen
+    (Eq. 15's ratios naming the stages compared, ``basis``, default :func:`power_basis`)."""
     feas = [p for p in points if p.feasible and p.epa_j_per_m is not None]
     if not feas:
         need = power_limit_needed(points, power_limit_factor)
         if need is not None and need >= power_limit_factor:
             return None, (
                 f"no feasible grid point: Eq. 15 (P < {power_limit_factor:g} P_cruise) excludes every steady climb; "
-                f"the cheapest needs P = {need:.3f} P_cruise, so a power-limit factor above {need:.3f} "
-                f"(--power-limit-factor) would admit it"
+                f"the cheapest needs P = {need:.3f} P_cruise ({basis or power_basis()}), so a power-limit factor "
+                f"above {need:.3f} (--power-limit-factor) would admit it"
             )
         return None, "no feasible grid point: nothing to design (see the reasons of the points)"
     with_margin = [p for p in feas if p.has_margin]
@@ -458,7 +600,7 @@ def grid_table(points: list[GridPoint]) -> str:
     """A fixed-width table of the grid (one row per point)."""
     head = (
         f"{'df[Hz]':>7} {'theta[deg]':>10} {'EPA[mJ/m]':>10} {'EPA/mg':>7} {'w[m/s]':>7} {'u[m/s]':>7} "
-        f"{'P[mW]':>7} {'FoM':>6}  feasible / reason"
+        f"{'P[mW]':>7} {'FoM':>6} {'gap[mm]':>7}  feasible / reason"
     )
     lines = [head, "-" * len(head)]
 
@@ -472,8 +614,9 @@ def grid_table(points: list[GridPoint]) -> str:
         lines.append(
             f"{p.df_hz:7.2f} {math.degrees(p.theta_cmd_rad):10.2f} {f(p.epa_j_per_m, '10.3f', 1e3):>10} "
             f"{f(p.epa_over_mg, '7.3f'):>7} {f(p.climb_rate_m_s, '7.3f'):>7} {f(p.forward_speed_m_s, '7.3f'):>7} "
-            f"{f(p.power_w, '7.2f', 1e3):>7} {f(p.figure_of_merit, '6.3f'):>6}  {reason}"
+            f"{f(p.power_w, '7.2f', 1e3):>7} {f(p.figure_of_merit, '6.3f'):>6} {f(p.clearance_mm, '7.2f'):>7}  {reason}"
         )
+    lines.append("gap: the smaller of the wing-wing and wing-body clearances over the recorded flight")
     return "\n".join(lines)
 
 
@@ -503,7 +646,7 @@ def plot_epa_map(points: list[GridPoint], path: str | Path, designed: GridPoint 
                     ax.text(d, math.degrees(t) + 1.2, f"{Z[i, j]:.1f}", ha="center", va="bottom", fontsize=7, color="k")
     for p in points:
         if not p.feasible:
-            code = (p.failure or p.reason.split(":")[0]).replace("_", " ")
+            code = (p.failure or p.reason.split(":")[0].split(" (")[0]).replace("_", " ")
             ax.plot(p.df_hz, math.degrees(p.theta_cmd_rad), "x", color="r")
             ax.annotate(
                 code,
@@ -570,6 +713,12 @@ class DesignResult:
     model: str
     pid: Any = None
     power_limit_factor: float = POWER_LIMIT_FACTOR
+    clearance_margin_m: float = DEFAULT_MARGIN_M
+
+    @property
+    def power_basis(self) -> str:
+        """The stages Eq. 15's ratio compares (:func:`power_basis`)."""
+        return power_basis(self.cruise.stage, self.cruise.speed_m_s)
 
     def summary(self) -> dict[str, Any]:
         from fwmav.trim import trim_model_options
@@ -585,8 +734,12 @@ class DesignResult:
             "hover": self.hover.summary(),
             "cruise": self.cruise.summary(),
             "cruise_power_w": float(self.cruise.power_w),
+            "cruise_stage": str(self.cruise.stage),
+            "power_basis": self.power_basis,
             "power_limit_factor": float(self.power_limit_factor),
             "power_limit_w": float(self.power_limit_factor) * float(self.cruise.power_w),
+            "clearance_margin_m": float(self.clearance_margin_m),
+            "clearance_source": "fwmav.clearance.history_clearance over each climb's recorded flight",
             "gains": self.gains.as_dict(),
             "pid_gains_eq10": None if self.pid is None else self.pid.as_dict(),
             "wingbeat_map": None if self.wingbeat_map is None else self.wingbeat_map.as_dict(),
@@ -615,9 +768,12 @@ class DesignResult:
             f"fwmav design ({self.model}{_options_text(h)}) of {h.vehicle.name}: "
             f"mass {h.vehicle.total_mass * 1e3:.3f} g, m g = {h.vehicle.weight * 1e3:.3f} mN",
             f"hover trim:  f = {h.frequency_hz:.3f} Hz, pitch {h.body_pitch_deg:.2f} deg, P = {h.power_w * 1e3:.2f} mW",
-            f"cruise trim: {c.speed_m_s:g} m/s, f = {c.frequency_hz:.3f} Hz, pitch {c.body_pitch_deg:.2f} deg, "
-            f"P_cruise = {c.power_w * 1e3:.2f} mW -> power limit {self.power_limit_factor:g} P_cruise = "
-            f"{self.power_limit_factor * c.power_w * 1e3:.2f} mW",
+            f"cruise trim: {c.speed_m_s:g} m/s ({c.stage} stage), f = {c.frequency_hz:.3f} Hz, pitch "
+            f"{c.body_pitch_deg:.2f} deg, P_cruise = {c.power_w * 1e3:.2f} mW -> power limit "
+            f"{self.power_limit_factor:g} P_cruise = {self.power_limit_factor * c.power_w * 1e3:.2f} mW "
+            f"(Eq. 15 compares {self.power_basis})",
+            f"wing clearance: a feasible climb keeps at least {self.clearance_margin_m * 1e3:.2f} mm (wing-wing and "
+            "wing-body) over its recorded flight",
             self.gains.report(),
             *([] if self.pid is None else ["paper Eq. 10 for reference: " + self.pid.report()]),
             "",
@@ -639,7 +795,9 @@ class DesignResult:
                 f"designed point: df = {d.df_hz:g} Hz, theta_cmd = {math.degrees(d.theta_cmd_rad):.2f} deg "
                 f"({d.theta_cmd_rad:.3f} rad): EPA {d.epa_j_per_m * 1e3:.3f} mJ/m ({d.epa_over_mg:.3f} m g), "
                 f"climb rate {d.climb_rate_m_s:.3f} m/s, forward speed {d.forward_speed_m_s:.3f} m/s, "
-                f"P {d.power_w * 1e3:.2f} mW; margins "
+                f"P {d.power_w * 1e3:.2f} mW = {d.power_w / c.power_w:.3f} P_cruise ({self.power_basis}); "
+                + (f"clearance {d.clearance_mm:.2f} mm; " if d.clearance_mm is not None else "")
+                + "margins "
                 + ", ".join(f"{k} {v:.0%}" for k, v in d.margins.items())
                 + f"; momentum bound {d.momentum_epa_j_per_m * 1e3:.3f} mJ/m (FoM {d.figure_of_merit:.3f})"
             )
@@ -672,19 +830,25 @@ def run_design(
     log: Any = None,
     power_limit_factor: float = POWER_LIMIT_FACTOR,
     model_options: dict[str, Any] | None = None,
+    clearance_margin_m: float = DEFAULT_MARGIN_M,
 ) -> DesignResult:
     """The whole pipeline (module docstring) into ``out_dir``: ``hover_trim.json``, ``cruise_trim.json``,
     ``results.sqlite`` + ``histories/`` (the grid, resumable), ``designed/`` (the designed climb: ``climb.json``,
     its history), ``epa_map.png``, ``designed_trajectory.png``, ``summary.txt`` and ``summary.json``.
     ``model_options``: options of the aerodynamic model (e.g. ``{"n_span": 20}`` for the UVLM); the trims carry
-    them, and every climb of the grid flies them (they are part of the grid folder's fingerprint)."""
+    them, and every climb of the grid flies them (they are part of the grid folder's fingerprint).
+    ``power_limit_factor``: Eq. 15's factor K in ``P < K P_cruise``. ``clearance_margin_m``: the wing clearance (m)
+    every feasible climb keeps over its recorded flight (not part of the fingerprint: applied to the stored
+    clearances)."""
     from fwmav.climb import ClimbSettings, climb
     from fwmav.trim import TrimSettings, trim
     from fwmav.vehicle import hawkmoth
 
     say = log or (lambda s: None)
     check_power_limit_factor(power_limit_factor)
+    margin = check_clearance_margin(clearance_margin_m)
     out = Path(out_dir)
+    check_grid_folder(out)
     out.mkdir(parents=True, exist_ok=True)
     settings = settings or ClimbSettings()
     vehicle = vehicle or hawkmoth()
@@ -704,25 +868,17 @@ def run_design(
         f"P = {hover.power_w * 1e3:.2f} mW ({timings['hover_trim']:.1f} s)"
     )
     t1 = time.perf_counter()
-    cruise_settings = TrimSettings(steps_per_wingbeat=ts.steps_per_wingbeat, periodic="none", model_options=options)
-    try:
-        cruise = trim(vehicle, CRUISE_SPEED, model=model, settings=cruise_settings, seed=hover)
-        failure = cruise.failure
-    except SolverError as exc:  # a run of the search failed outright (e.g. the UVLM diverged at a trial point)
-        cruise, failure = None, str(exc)
-    if cruise is None or not cruise.converged:
-        from fwmav.trim import trim_family
-
-        say(f"cruise trim from hover did not converge ({failure}); continuation 0-3 m/s")
-        cruise = trim_family([1.0, 2.0, CRUISE_SPEED], vehicle, model=model, settings=cruise_settings)[-1]
+    cruise = cruise_trim(vehicle, hover, model, ts, log=say)
     cruise.save(out / "cruise_trim.json")
     timings["cruise_trim"] = time.perf_counter() - t1
     say(
-        f"cruise trim at {CRUISE_SPEED:g} m/s: P_cruise = {cruise.power_w * 1e3:.2f} mW "
+        f"cruise trim at {CRUISE_SPEED:g} m/s ({cruise.stage} stage): P_cruise = {cruise.power_w * 1e3:.2f} mW "
         f"({timings['cruise_trim']:.1f} s)"
     )
     t2 = time.perf_counter()
-    pid, hover_point, wmap = hover_control(hover, steps_per_wingbeat=settings.steps_per_wingbeat)
+    pid, hover_point, wmap = hover_control(
+        hover, steps_per_wingbeat=settings.steps_per_wingbeat, pitch_input=settings.pitch_input
+    )
     gains = hover_point.gains if law == "lqi" else pid
     timings["gains"] = time.perf_counter() - t2
     say(pid.report())
@@ -748,6 +904,7 @@ def run_design(
         retry_failed=retry_failed,
     )
     timings["grid"] = time.perf_counter() - t3
+    basis = power_basis(cruise.stage, cruise.speed_m_s)
     points = evaluate_constraints(
         sweep.rows,
         hover.body_pitch_rad,
@@ -756,8 +913,10 @@ def run_design(
         settings.phi0_limit,
         settings.pitch_tol,
         power_limit_factor,
+        margin,
+        basis,
     )
-    designed, rule = choose_design(points, power_limit_factor)
+    designed, rule = choose_design(points, power_limit_factor, basis)
     trends = {"feasible": trend_check(points), "steady": trend_check(points, feasible_only=False)}
     t4 = time.perf_counter()
     dclimb = None
@@ -801,10 +960,30 @@ def run_design(
         model,
         pid,
         power_limit_factor,
+        margin,
     )
     (out / "summary.json").write_text(json.dumps(res.summary(), indent=2, default=_json_default))
     (out / "summary.txt").write_text(res.report() + "\n")
     return res
+
+
+def cruise_trim(vehicle: Any, hover: Any, model: str, settings: Any, log: Any = None) -> Any:
+    """The cruise of Eq. 15: the :data:`CRUISE_SPEED` trim with the hover trim's ``settings``
+    (:class:`fwmav.trim.TrimSettings`), so its power is taken the way the climbs' is, over a periodic free flight
+    (the trim's free-flight stage, the quasi-steady default; its ``stage`` says which it reached). Seeded by
+    ``hover``; when that does not converge, by continuation over 1, 2, 3 m/s."""
+    from fwmav.trim import trim, trim_family
+
+    say = log or (lambda s: None)
+    try:
+        cruise = trim(vehicle, CRUISE_SPEED, model=model, settings=settings, seed=hover)
+        failure = cruise.failure
+    except SolverError as exc:  # a run of the search failed outright (e.g. the UVLM diverged at a trial point)
+        cruise, failure = None, str(exc)
+    if cruise is None or not cruise.converged:
+        say(f"cruise trim from hover did not converge ({failure}); continuation 0-3 m/s")
+        cruise = trim_family([1.0, 2.0, CRUISE_SPEED], vehicle, model=model, settings=settings)[-1]
+    return cruise
 
 
 def _json_default(o: Any) -> Any:
@@ -820,6 +999,14 @@ def _json_default(o: Any) -> Any:
 __all__ = [
     "MARGIN",
     "CRUISE_SPEED",
+    "GRID_KIND",
+    "OLD_GRID_KINDS",
+    "check_grid_folder",
+    "check_clearance_margin",
+    "clearance_record",
+    "clearance_from_record",
+    "cruise_trim",
+    "power_basis",
     "POWER_LIMIT_FACTOR",
     "check_power_limit_factor",
     "power_limit_needed",

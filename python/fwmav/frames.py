@@ -108,6 +108,26 @@ def R_b_w(stroke_plane_angle: float, angles: np.ndarray, side: str = "left") -> 
     return R if side_sign(side) > 0 else mirror_rotation(R)
 
 
+def R_b_w_stack(stroke_plane_angle: float, angles: np.ndarray, side: str = "left") -> np.ndarray:
+    """:func:`R_b_w` for a stack of joint angles ``angles`` (n, 3) at once: (n, 3, 3)."""
+    a = np.asarray(angles, dtype=float)
+    cz, sz = np.cos(a[:, 0]), np.sin(a[:, 0])
+    ce, se = np.cos(a[:, 1]), np.sin(a[:, 1])
+    cr, sr = np.cos(a[:, 2]), np.sin(a[:, 2])
+    R = np.empty((a.shape[0], 3, 3))  # Rz(sweep) Rx(elevation) Ry(rotation), written out
+    R[:, 0, 0] = cz * cr - sz * se * sr
+    R[:, 0, 1] = -sz * ce
+    R[:, 0, 2] = cz * sr + sz * se * cr
+    R[:, 1, 0] = sz * cr + cz * se * sr
+    R[:, 1, 1] = cz * ce
+    R[:, 1, 2] = sz * sr - cz * se * cr
+    R[:, 2, 0] = -ce * sr
+    R[:, 2, 1] = se
+    R[:, 2, 2] = ce * cr
+    R = rot_y(stroke_plane_angle)[None, :, :] @ R
+    return R if side_sign(side) > 0 else MIRROR_Y[None] @ R @ FLIP_Z[None]
+
+
 def joint_axes_sp(sweep: float, elevation: float) -> np.ndarray:
     """Unit joint axes of the left wing's 3-1-2 sequence in sp, as columns ``[a_sweep, a_elev, a_rot]``.
 
@@ -178,6 +198,7 @@ __all__ = [
     "rot_z",
     "skew",
     "R_G_b_from_euler",
+    "R_b_w_stack",
     "euler_from_R_G_b",
     "side_sign",
     "mirror_rotation",

@@ -7,7 +7,8 @@ name                   shape         meaning
 =====================  ============  =====================================================================
 t                      (n,)          time, s
 phase                  (n,)          flapping phase ψ, rad (2π per wingbeat)
-inputs                 (n, 4)        blended control inputs [phi0 rad, dphi_amp rad, dalpha0 rad, frequency Hz]
+inputs                 (n, 5)        blended control inputs [phi0 rad, dphi_amp rad, dalpha0 rad, frequency Hz,
+                                     incidence_asymmetry rad]
 position_G             (n, 3)        body centre of mass in G, m
 quat_G_b               (n, 4)        attitude quaternion [w, x, y, z] of R_G_b
 R_G_b                  (n, 3, 3)     attitude (b components -> G components)

@@ -17,6 +17,13 @@ Control inputs (:class:`KinematicInputs`) are named additive offsets on the base
 - ``dalpha0``: mean-rotation difference right minus left (rad): ``+dalpha0/2`` on the right, ``-dalpha0/2`` on the
   left (paper §5, roll).
 - ``delta_frequency``: flapping frequency change (Hz) from the base frequency (the paper's Δf).
+- ``incidence_asymmetry``: half-stroke incidence asymmetry δ (rad) added to the rotation of both wings as
+  ``δ (1 - cos 2ψ)/2``: by δ at mid-downstroke and mid-upstroke, not at all at the stroke reversals (ψ = 0, π), so
+  the downstroke's incidence and the upstroke's change in opposite senses while the wings' rotation at reversal,
+  where their trailing edges come closest (:mod:`fwmav.clearance`), stays. The forward-flight gait of the trim
+  (:data:`fwmav.trim.FORWARD_FREE`) and the climbs' feedforward use it.
+
+The input vector, as histories store it (``inputs``), is ``[phi0, dphi_amp, dalpha0, frequency, incidence_asymmetry]``.
 
 How inputs change mid-flight without jumps: a change takes effect only at a wingbeat boundary (phase a multiple
 of 2π) and is blended in over the following wingbeat with the quintic smoothstep ``s(τ) = 10τ³ - 15τ⁴ + 6τ⁵``
@@ -31,12 +38,15 @@ from __future__ import annotations
 import bisect
 import math
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
 
 from fwmav.errors import invalid
 
 TWO_PI = 2.0 * math.pi
+#: the fields of :class:`KinematicInputs`, in the order of the input vector (the frequency there is the absolute one)
+INPUT_NAMES = ("phi0", "dphi_amp", "dalpha0", "delta_frequency", "incidence_asymmetry")
 
 
 @dataclass(frozen=True)
@@ -119,16 +129,17 @@ class KinematicInputs:
     dphi_amp: float = 0.0
     dalpha0: float = 0.0
     delta_frequency: float = 0.0
+    incidence_asymmetry: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in ("phi0", "dphi_amp", "dalpha0", "delta_frequency"):
+        for name in INPUT_NAMES:
             v = float(getattr(self, name))
             if not math.isfinite(v):
                 raise invalid(f"inputs.{name}", v, "a finite number")
             object.__setattr__(self, name, v)
 
     def as_array(self) -> np.ndarray:
-        return np.array([self.phi0, self.dphi_amp, self.dalpha0, self.delta_frequency])
+        return np.array([self.phi0, self.dphi_amp, self.dalpha0, self.delta_frequency, self.incidence_asymmetry])
 
     def replace(self, **changes: float) -> KinematicInputs:
         return replace(self, **changes)
@@ -162,11 +173,18 @@ def _smoothstep_integral(tau: float) -> float:
     return tau**4 * (2.5 - 3.0 * tau + tau * tau)
 
 
+def _asymmetry_term(psi: Any, psid: Any, psidd: Any, d: Any, dd: Any, ddd: Any) -> tuple[Any, Any, Any]:
+    """The rotation added by the incidence asymmetry, ``δ g(ψ)`` with ``g = (1 - cos 2ψ)/2``, and its first and
+    second time derivatives (δ and ψ both functions of time; scalars or arrays)."""
+    g, g1, g2 = 0.5 * (1.0 - np.cos(2.0 * psi)), np.sin(2.0 * psi), 2.0 * np.cos(2.0 * psi)
+    return d * g, dd * g + d * g1 * psid, ddd * g + 2.0 * dd * g1 * psid + d * (g2 * psid * psid + g1 * psidd)
+
+
 @dataclass
 class _Segment:
     t_start: float
     psi_start: float
-    old: np.ndarray  # [phi0, dphi_amp, dalpha0, f]
+    old: np.ndarray  # [phi0, dphi_amp, dalpha0, f, incidence_asymmetry]
     new: np.ndarray
     duration: float  # of the blending wingbeat
 
@@ -196,7 +214,7 @@ class FlappingSchedule:
         f = self.kinematics.frequency + inputs.delta_frequency
         if not math.isfinite(f) or f <= 0:
             raise invalid("inputs.delta_frequency", inputs.delta_frequency, f"a flapping frequency > 0 (got {f} Hz)")
-        return np.array([inputs.phi0, inputs.dphi_amp, inputs.dalpha0, f])
+        return np.array([inputs.phi0, inputs.dphi_amp, inputs.dalpha0, f, inputs.incidence_asymmetry])
 
     def frequency_now(self) -> float:
         return float(self._segments[-1].new[3])
@@ -246,7 +264,7 @@ class FlappingSchedule:
             psid = TWO_PI * u[3]
             psidd = TWO_PI * ud[3]
         else:
-            u, ud, udd = seg.new, np.zeros(4), np.zeros(4)
+            u, ud, udd = seg.new, np.zeros(5), np.zeros(5)
             psi = seg.psi_start + TWO_PI * (1.0 + f1 * (dt - T))
             psid, psidd = TWO_PI * f1, 0.0
         return psi, psid, psidd, u, ud, udd
@@ -256,19 +274,19 @@ class FlappingSchedule:
         return self._state(t)[0]
 
     def inputs_at(self, t: float) -> np.ndarray:
-        """The blended input vector ``[phi0, dphi_amp, dalpha0, f]`` at time t."""
+        """The blended input vector ``[phi0, dphi_amp, dalpha0, f, incidence_asymmetry]`` at time t."""
         return self._state(t)[3].copy()
 
     def _state_batch(
         self, ts: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """:meth:`_state` at every time of ``ts`` (n,) at once: psi, psid, psidd (n,) and u, ud, udd (n, 4).
+        """:meth:`_state` at every time of ``ts`` (n,) at once: psi, psid, psidd (n,) and u, ud, udd (n, 5).
         The same formulas, evaluated with numpy (equal to the scalar ones up to round-off)."""
         ts = np.asarray(ts, dtype=float)
         idx = np.maximum(np.searchsorted(np.asarray(self._starts), ts, side="right") - 1, 0)
         n = ts.shape[0]
         psi, psid, psidd = np.empty(n), np.empty(n), np.empty(n)
-        u, ud, udd = np.empty((n, 4)), np.zeros((n, 4)), np.zeros((n, 4))
+        u, ud, udd = np.empty((n, 5)), np.zeros((n, 5)), np.zeros((n, 5))
         for i in np.unique(idx):
             seg = self._segments[int(i)]
             sel = idx == i
@@ -304,7 +322,7 @@ class FlappingSchedule:
         return psi, psid, psidd, u, ud, udd
 
     def phases_and_inputs(self, ts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """:meth:`phase` (n,) and :meth:`inputs_at` (n, 4) at every time of ``ts`` at once."""
+        """:meth:`phase` (n,) and :meth:`inputs_at` (n, 5) at every time of ``ts`` at once."""
         psi, _, _, u, _, _ = self._state_batch(ts)
         return psi, u
 
@@ -326,6 +344,7 @@ class FlappingSchedule:
         m, g, gd, gdd = osc[0]
         me, ge, ged, gedd = osc[1]
         mr, gr, grd, grdd = osc[2]
+        da, dad, dadd = _asymmetry_term(psi, psid, psidd, u[:, 4], ud[:, 4], udd[:, 4])
         for j, sigma in enumerate((-1.0, 1.0)):
             scale = 1.0 + sigma * u[:, 1] / (2.0 * pp)
             scaled = sigma * ud[:, 1] / (2.0 * pp)
@@ -335,9 +354,9 @@ class FlappingSchedule:
             qdd[:, j, 0] = udd[:, 0] + scaledd * g + 2 * scaled * gd + scale * gdd
             q[:, j, 1], qd[:, j, 1], qdd[:, j, 1] = me + ge, ged, gedd
             half = 0.5 * sigma
-            q[:, j, 2] = mr + half * u[:, 2] + gr
-            qd[:, j, 2] = half * ud[:, 2] + grd
-            qdd[:, j, 2] = half * udd[:, 2] + grdd
+            q[:, j, 2] = mr + half * u[:, 2] + gr + da
+            qd[:, j, 2] = half * ud[:, 2] + grd + dad
+            qdd[:, j, 2] = half * udd[:, 2] + grdd + dadd
         return q, qd, qdd
 
     def joint_states(self, t: float) -> dict[str, JointState]:
@@ -352,6 +371,7 @@ class FlappingSchedule:
             g2 = series.oscillation(psi, 2)
             osc[name] = (series.mean, g0, g1 * psid, g2 * psid * psid + g1 * psidd)
         pp = self._phi_pp if self._phi_pp > 0 else 1.0
+        da, dad, dadd = _asymmetry_term(psi, psid, psidd, u[4], ud[4], udd[4])
         for side, sigma in (("left", -1.0), ("right", 1.0)):
             m, g, gd, gdd = osc["sweep"]
             scale = 1.0 + sigma * u[1] / (2.0 * pp)
@@ -366,11 +386,19 @@ class FlappingSchedule:
             el = (me + ge, ged, gedd)
             mr, gr, grd, grdd = osc["rotation"]
             half = 0.5 * sigma
-            ro = (mr + half * u[2] + gr, half * ud[2] + grd, half * udd[2] + grdd)
+            ro = (mr + half * u[2] + gr + da, half * ud[2] + grd + dad, half * udd[2] + grdd + dadd)
             out[side] = JointState(
                 np.array([sw[0], el[0], ro[0]]), np.array([sw[1], el[1], ro[1]]), np.array([sw[2], el[2], ro[2]])
             )
         return out
 
 
-__all__ = ["FourierSeries", "WingKinematics", "KinematicInputs", "JointState", "FlappingSchedule", "TWO_PI"]
+__all__ = [
+    "FourierSeries",
+    "WingKinematics",
+    "KinematicInputs",
+    "JointState",
+    "FlappingSchedule",
+    "TWO_PI",
+    "INPUT_NAMES",
+]

@@ -61,6 +61,7 @@ from typing import Any
 
 import numpy as np
 
+from fwmav.clearance import DEFAULT_MARGIN_M
 from fwmav.errors import ConfigError, invalid
 from fwmav.jsonio import json_default
 
@@ -207,6 +208,14 @@ class StoredDesign:
     store_counts: dict[str, int]
     store_rows: int
     power_limit_factor: float = 2.0
+    clearance_margin_m: float = DEFAULT_MARGIN_M
+
+    @property
+    def power_basis(self) -> str:
+        """The stages Eq. 15's ratio compares (:func:`fwmav.design.power_basis`)."""
+        from fwmav.design import power_basis
+
+        return power_basis(self.cruise.stage, self.cruise.speed_m_s)
 
 
 _DESIGN_FILES = ("summary.json", "hover_trim.json", "cruise_trim.json", "results.sqlite")
@@ -228,9 +237,18 @@ def load_design(
     from ``designed/`` only if that is the climb stored there (else ``designed_climb`` is None).
 
     ``power_limit_factor``: Eq. 15's factor for the constraints re-evaluated here (default: the one the folder's
-    design used, ``summary.json`` ``power_limit_factor``, else the paper's 2)."""
+    design used, ``summary.json`` ``power_limit_factor``, else the paper's 2); the wing-clearance margin is the
+    design's (``summary.json`` ``clearance_margin_m``). A grid of an earlier kind, whose points carry no wing
+    clearance (:data:`fwmav.design.OLD_GRID_KINDS`), is refused with a message saying so."""
     from fwmav.climb import ClimbSettings
-    from fwmav.design import POWER_LIMIT_FACTOR, choose_design, evaluate_constraints
+    from fwmav.design import (
+        GRID_KIND,
+        OLD_GRID_KINDS,
+        POWER_LIMIT_FACTOR,
+        choose_design,
+        evaluate_constraints,
+        power_basis,
+    )
     from fwmav.store import ResultStore
     from fwmav.trim import TrimResult
 
@@ -261,8 +279,17 @@ def load_design(
         config = store.config
         rows = store.rows()
         counts = store.counts()
-        if config.get("kind") != "fwmav-climb-grid-1":
-            raise invalid(field_name, str(p), f"a climb-grid store (its kind is {config.get('kind')!r})")
+        kind = config.get("kind")
+        if kind in OLD_GRID_KINDS:
+            raise invalid(
+                field_name,
+                str(p),
+                f"a design folder whose grid is of kind {GRID_KIND!r} (this one's is {kind!r}: its points carry no "
+                "wing clearance, which needs the flown wing angles they did not keep; run `fwmav design` into a new "
+                "folder)",
+            )
+        if kind != GRID_KIND:
+            raise invalid(field_name, str(p), f"a climb-grid store of kind {GRID_KIND!r} (its kind is {kind!r})")
         s = dict(config.get("settings", {}))
         if "schedule_points" in s:
             s["schedule_points"] = tuple(s["schedule_points"])
@@ -272,10 +299,20 @@ def load_design(
         k = power_limit_factor
         if k is None:
             k = float(summary.get("power_limit_factor", POWER_LIMIT_FACTOR))
+        margin = float(summary.get("clearance_margin_m", DEFAULT_MARGIN_M))
+        basis = power_basis(cruise.stage, cruise.speed_m_s)
         points = evaluate_constraints(
-            rows, hover.body_pitch_rad, cruise.power_w, hover.vehicle.weight, settings.phi0_limit, settings.pitch_tol, k
+            rows,
+            hover.body_pitch_rad,
+            cruise.power_w,
+            hover.vehicle.weight,
+            settings.phi0_limit,
+            settings.pitch_tol,
+            k,
+            margin,
+            basis,
         )
-        designed, rule = choose_design(points, k)
+        designed, rule = choose_design(points, k, basis)
         if point is not None:
             designed, rule = _chosen_point(points, point, rule, p)
         averages: dict[str, np.ndarray] = {}
@@ -289,7 +326,7 @@ def load_design(
     ):
         dclimb = None  # designed/ holds the rule's point, not the chosen one
     return StoredDesign(
-        p, summary, hover, cruise, settings, model, law, points, designed, rule, dclimb, counts, len(rows), k
+        p, summary, hover, cruise, settings, model, law, points, designed, rule, dclimb, counts, len(rows), k, margin
     )
 
 
@@ -508,6 +545,7 @@ def grid_rows(points: list[Any]) -> tuple[list[str], list[list[str]]]:
         "climb rate (m/s)",
         "forward speed (m/s)",
         "power (mW)",
+        "wing clearance (mm)",
         "feasible / reason",
     ]
     rows = []
@@ -522,13 +560,21 @@ def grid_rows(points: list[Any]) -> tuple[list[str], list[list[str]]]:
                 _num(p.climb_rate_m_s, ".3f"),
                 _num(p.forward_speed_m_s, ".3f"),
                 _num(p.power_w, ".2f", 1e3),
+                _num(getattr(p, "clearance_mm", None), ".2f"),
                 reason if len(reason) <= 160 else reason[:157] + "...",
             ]
         )
     return head, rows
 
 
-def designed_rows(d: Any, rule: str, cruise_power_w: float, power_limit_factor: float = 2.0) -> list[tuple[str, str]]:
+def designed_rows(
+    d: Any, rule: str, cruise_power_w: float, power_limit_factor: float = 2.0, basis: str | None = None
+) -> list[tuple[str, str]]:
+    """The designed point's table; the power ratio names the stages it compares (``basis``, default
+    :func:`fwmav.design.power_basis`)."""
+    from fwmav.design import power_basis
+
+    basis = basis or power_basis()
     if d is None:
         return [("designed point", "none"), ("why", rule)]
     return [
@@ -543,9 +589,12 @@ def designed_rows(d: Any, rule: str, cruise_power_w: float, power_limit_factor: 
         ("climb rate (m/s)", _num(d.climb_rate_m_s, ".3f")),
         ("forward speed (m/s)", _num(d.forward_speed_m_s, ".3f")),
         (
-            f"power (mW); limit {power_limit_factor:g} P_cruise (mW)",
-            f"{_num(d.power_w, '.2f', 1e3)}; {1e3 * power_limit_factor * cruise_power_w:.2f}",
+            f"power (mW), P / P_cruise [{basis}]; limit {power_limit_factor:g} P_cruise (mW)",
+            f"{_num(d.power_w, '.2f', 1e3)}, "
+            f"{_num(None if d.power_w is None else d.power_w / cruise_power_w, '.3f')}; "
+            f"{1e3 * power_limit_factor * cruise_power_w:.2f}",
         ),
+        ("wing clearance over the recorded flight (mm)", _num(getattr(d, "clearance_mm", None), ".2f")),
         ("margins", ", ".join(f"{k} {v:.0%}" for k, v in d.margins.items()) or "-"),
         ("rule", rule),
         ("paper", "Δf = 4 Hz, θ_cmd = 10 deg (§4)"),
@@ -828,7 +877,9 @@ def build_report(
     tables["trims"] = {"head": th, "rows": tr}
     gh, gr = grid_rows(d.points)
     tables["grid"] = {"head": gh, "rows": gr}
-    tables["designed"] = {"rows": designed_rows(d.designed, d.rule, d.cruise.power_w, d.power_limit_factor)}
+    tables["designed"] = {
+        "rows": designed_rows(d.designed, d.rule, d.cruise.power_w, d.power_limit_factor, d.power_basis)
+    }
     tables["gains"] = {"rows": gains_rows(d.summary)}
     for key, title in (
         ("table_vehicle", "Table: vehicle parameters"),
@@ -947,7 +998,7 @@ def _simulate_designed(d: StoredDesign) -> Any:
     from fwmav.design import hover_control
 
     s = d.settings
-    pid, hover_point, _ = hover_control(d.hover, steps_per_wingbeat=s.steps_per_wingbeat)
+    pid, hover_point, _ = hover_control(d.hover, steps_per_wingbeat=s.steps_per_wingbeat, pitch_input=s.pitch_input)
     p = d.designed
     gains = (
         gain_schedule(

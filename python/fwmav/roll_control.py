@@ -34,9 +34,14 @@ hover) to a second (``gains_final``, the climb) along the climb's ramp (``schedu
 
 Limits (documented fields): saturation ``|Δφ_amp| ≤ dphi_amp_limit`` (default :data:`DPHI_AMP_LIMIT` = 20°,
 ASSUMED: 17 % of the hawkmoth's 116° stroke, each wing keeps ≥ 106°) and ``|Δα0| ≤ dalpha0_limit`` (default
-:data:`DALPHA0_LIMIT` = 15°, ASSUMED: a quarter of the ±60° rotation about the mean); anti-windup by
-conditional integration (Åström & Hägglund 1995, §3.5): the integrator is frozen in a wingbeat in which a
-saturated output would be driven further into saturation by the integral increment.
+:data:`DALPHA0_LIMIT` = 15°, ASSUMED: a quarter of the ±60° rotation about the mean), and, with ``clearance`` (a
+:class:`RollClearanceWindow`), the box of both inputs within which the wings keep their clearance margin
+(:mod:`fwmav.clearance`): the outputs are clipped to the tighter of the two bounds and the log says which one bit.
+The box (:func:`roll_clearance_window`) is computed once per run, at the operating points the roll channel flies
+(the spiral: the hover trim and the steady planar climb), since each clearance evaluation costs a few ms and a
+window tens of them. Anti-windup by conditional integration (Åström & Hägglund 1995, §3.5): the integrator is
+frozen in a wingbeat in which a saturated output would be driven further into saturation by the integral
+increment.
 
 Mirror symmetry: the law is linear and odd in (v, p, r, φ, φ_cmd, u), and mirroring the vehicle through its x-z
 plane flips all of them, so a mirrored command gives the mirrored inputs (validation case ``spiral_mirror``).
@@ -52,6 +57,7 @@ from typing import Any
 
 import numpy as np
 
+from fwmav.clearance import DEFAULT_MARGIN_M
 from fwmav.errors import SolverError, invalid
 from fwmav.kinematics import KinematicInputs
 
@@ -70,6 +76,13 @@ IDENTIFY_STEPS = (0.02, 0.2, 0.2, math.radians(0.3))
 IDENTIFY_INPUT_STEP = math.radians(0.5)
 LATERAL_STATES = ("v", "p", "r", "phi")
 ROLL_CONTROLS = ("dphi_amp", "dalpha0")
+#: samples per input of the grid on which :func:`roll_clearance_window` checks the box of both roll inputs (corners,
+#: edges and interior): the per-input windows of :func:`fwmav.clearance.input_window` hold with the other input at
+#: its operating value only, and the gap is smallest where both move together (built-in hawkmoth, sweep bias +5°:
+#: each alone may move ±8.6° (Δφ_amp) and ±13.4° (Δα0), both at the same corner leave -0.08 mm; the box that clears
+#: is 35 % of that, ±3.0° and ±4.7°). ASSUMED fine enough: on a 7 × 7 grid over such boxes the smallest gap lies
+#: at a corner, which this grid samples
+CLEARANCE_GRID = 5
 #: Bryson weights of the roll LQI: the excursion of each quantity that costs as much as the others (SI)
 ROLL_WEIGHTS = {
     "v": 0.5,
@@ -434,10 +447,129 @@ def _smoothstep(tau: float) -> float:
     return t**3 * (10 - 15 * t + 6 * t * t)
 
 
+@dataclass(frozen=True)
+class RollClearanceWindow:
+    """The box of roll inputs within which the wings keep ``margin_m`` of clearance (:func:`roll_clearance_window`):
+    ``dphi_amp`` and ``dalpha0`` are ``(low, high)`` values of the inputs (rad, absolute, not offsets), ``gap_m`` the
+    smallest clearance sampled over the box at the operating points ``where``, ``scale`` the fraction of the
+    per-input windows kept so that the inputs' combinations clear too (1: none lost)."""
+
+    dphi_amp: tuple[float, float]
+    dalpha0: tuple[float, float]
+    margin_m: float
+    gap_m: float
+    scale: float
+    where: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        for name in ROLL_CONTROLS:
+            lo, hi = getattr(self, name)
+            if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):
+                raise invalid(f"clearance.{name}", (lo, hi), "a window (low <= high, rad)")
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(low, high)`` of ``[Δφ_amp, Δα0]`` (rad)."""
+        return np.array([self.dphi_amp[0], self.dalpha0[0]]), np.array([self.dphi_amp[1], self.dalpha0[1]])
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "dphi_amp_rad": list(self.dphi_amp),
+            "dalpha0_rad": list(self.dalpha0),
+            "dphi_amp_deg": [math.degrees(v) for v in self.dphi_amp],
+            "dalpha0_deg": [math.degrees(v) for v in self.dalpha0],
+            "margin_m": self.margin_m,
+            "gap_m": self.gap_m,
+            "scale": self.scale,
+            "where": list(self.where),
+        }
+
+    def describe(self) -> str:
+        a, b = (tuple(math.degrees(v) for v in w) for w in (self.dphi_amp, self.dalpha0))
+        return (
+            f"roll inputs within the wing clearance {self.margin_m * 1e3:.2f} mm: "
+            f"dphi_amp {a[0]:+.2f}..{a[1]:+.2f} deg, dalpha0 {b[0]:+.2f}..{b[1]:+.2f} deg "
+            f"(smallest gap over the box {self.gap_m * 1e3:.2f} mm, "
+            f"{self.scale:.0%} of the single-input windows; at {', '.join(self.where) or 'the operating point'})"
+        )
+
+
+def roll_clearance_window(
+    vehicle: Any,
+    margin_m: float = DEFAULT_MARGIN_M,
+    operating_points: list[KinematicInputs] | None = None,
+    *,
+    limits: tuple[float, float] = (DPHI_AMP_LIMIT, DALPHA0_LIMIT),
+    labels: tuple[str, ...] = (),
+    tol: float = 1e-3,
+) -> RollClearanceWindow:
+    """The box of ``[Δφ_amp, Δα0]`` around the operating points' roll inputs (which must be the same at every point,
+    usually none) within which ``vehicle``'s wings keep ``margin_m`` of clearance (:mod:`fwmav.clearance`) at every
+    operating point (default: the vehicle's own kinematics, no inputs), within ``limits`` (rad).
+
+    Each input's window (:func:`fwmav.clearance.input_window`, the other input at its operating value) at every
+    point, intersected; then the box is shrunk about the operating value by the largest common scale (bisection to
+    ``tol``) for which a :data:`CLEARANCE_GRID` × :data:`CLEARANCE_GRID` grid over it (corners included) clears at
+    every point. Raises :class:`~fwmav.clearance.ClearanceError` when an operating point itself does not clear."""
+    from fwmav.clearance import input_window, require_clearance, wingbeat_clearance
+
+    ops = list(operating_points or [KinematicInputs()])
+    names = tuple(labels) + tuple(f"operating point {i + 1}" for i in range(len(labels), len(ops)))
+    if not (isinstance(margin_m, (int, float)) and math.isfinite(margin_m) and margin_m >= 0):
+        raise invalid("clearance_margin_m", margin_m, "a clearance in m >= 0")
+    u0 = np.array([ops[0].dphi_amp, ops[0].dalpha0])
+    for op in ops[1:]:
+        if not np.array_equal(u0, [op.dphi_amp, op.dalpha0]):
+            raise invalid(
+                "operating_points", [(o.dphi_amp, o.dalpha0) for o in ops], "the same roll inputs at every point"
+            )
+    for op, name in zip(ops, names, strict=True):
+        require_clearance(vehicle, margin_m, op, what=f"roll clearance window at {name}")
+    lo, hi = -np.asarray(limits, dtype=float), np.asarray(limits, dtype=float)
+    for op in ops:
+        for j, c in enumerate(ROLL_CONTROLS):
+            a, b = input_window(vehicle, c, margin_m, op, limit=float(hi[j]))
+            lo[j], hi[j] = max(lo[j], a), min(hi[j], b)
+    grid = np.linspace(0.0, 1.0, CLEARANCE_GRID)
+
+    def smallest(scale: float) -> float:
+        A = u0[0] + scale * (lo[0] + (hi[0] - lo[0]) * grid)
+        B = u0[1] + scale * (lo[1] + (hi[1] - lo[1]) * grid)
+        return min(
+            wingbeat_clearance(vehicle, op.replace(dphi_amp=float(a), dalpha0=float(b))).minimum_m
+            for op in ops
+            for a in A
+            for b in B
+        )
+
+    scale, gap = 1.0, smallest(1.0)
+    if gap < margin_m:
+        s_lo, s_hi = 0.0, 1.0
+        gap = min(wingbeat_clearance(vehicle, op).minimum_m for op in ops)
+        while s_hi - s_lo > tol:
+            mid = 0.5 * (s_lo + s_hi)
+            g = smallest(mid)
+            if g >= margin_m:
+                s_lo, gap = mid, g
+            else:
+                s_hi = mid
+        scale = s_lo
+    return RollClearanceWindow(
+        (float(u0[0] + scale * lo[0]), float(u0[0] + scale * hi[0])),
+        (float(u0[1] + scale * lo[1]), float(u0[1] + scale * hi[1])),
+        float(margin_m),
+        float(gap),
+        float(scale),
+        names,
+    )
+
+
 @dataclass
 class RollController:
     """Roll channel (module docstring); owns ``dphi_amp`` and ``dalpha0``. ``roll_cmd`` (rad) is reached along a
-    quintic ramp of ``ramp_wingbeats`` from 0. ``log``: one dict per wingbeat (what it saw and did)."""
+    quintic ramp of ``ramp_wingbeats`` from 0. ``clearance``: the box of the inputs within which the wings keep
+    their clearance (:func:`roll_clearance_window`; None: the limits alone). ``log``: one dict per wingbeat (what it
+    saw and did; ``dphi_amp_saturated``, ``dalpha0_saturated`` when that output was clipped, ``clearance_saturated``
+    when a clipping bound was the clearance's rather than the limit)."""
 
     gains: RollGains
     roll_cmd: float
@@ -447,6 +579,7 @@ class RollController:
     schedule_wingbeats: int = 0
     dphi_amp_limit: float = DPHI_AMP_LIMIT
     dalpha0_limit: float = DALPHA0_LIMIT
+    clearance: RollClearanceWindow | None = None
     owns: tuple[str, ...] = ("dphi_amp", "dalpha0")
     integral: float = 0.0
     log: list[dict[str, float]] = field(default_factory=list)
@@ -466,10 +599,29 @@ class RollController:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 0:
                 raise invalid(name, v, "an integer >= 0")
+        if self.clearance is not None:
+            if not isinstance(self.clearance, RollClearanceWindow):
+                raise invalid("clearance", type(self.clearance).__name__, "a RollClearanceWindow or None")
+            lo, hi = self.bounds
+            if np.any(lo > hi):
+                raise invalid(
+                    "clearance",
+                    self.clearance.as_dict(),
+                    f"a window overlapping the limits +-{self.dphi_amp_limit:g}, +-{self.dalpha0_limit:g} rad",
+                )
 
     @property
     def limits(self) -> np.ndarray:
         return np.array([self.dphi_amp_limit, self.dalpha0_limit])
+
+    @property
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(low, high)`` of ``[Δφ_amp, Δα0]`` (rad): the limits, narrowed to the clearance window when given."""
+        lim = self.limits
+        if self.clearance is None:
+            return -lim, lim
+        clo, chi = self.clearance.bounds()
+        return np.maximum(-lim, clo), np.minimum(lim, chi)
 
     def command(self, k: int) -> float:
         """The shaped roll command (rad) at the end of wingbeat k."""
@@ -504,15 +656,18 @@ class RollController:
         xi1 = m.Phi @ xi + m.Gf @ u2 + m.Gb @ (u1 - u2)
         dz = -T * x[3]
         raw = -(K[:, :4] @ xi1 + K[:, 4:6] @ u1 + K[:, 6] * (self.integral + dz))
-        lim = self.limits
-        sat = np.abs(raw) > lim
+        lo, hi = self.bounds
+        inc = -K[:, 6] * dz
         # conditional integration: freeze when the increment drives a saturated output further out
-        windup = bool(np.any(sat & (-K[:, 6] * dz * raw > 0)))
+        windup = bool(np.any(((raw > hi) & (inc > 0)) | ((raw < lo) & (inc < 0))))
         if windup:
             raw = -(K[:, :4] @ xi1 + K[:, 4:6] @ u1 + K[:, 6] * self.integral)
         else:
             self.integral += dz
-        u = np.clip(raw, -lim, lim)
+        u = np.clip(raw, lo, hi)
+        sat = (raw > hi) | (raw < lo)
+        lim = self.limits
+        by_clearance = bool(np.any(((raw > hi) & (hi < lim)) | ((raw < lo) & (lo > -lim))))
         self._u2, self._u1 = u1.copy(), u.copy()
         self.log.append(
             {
@@ -529,7 +684,10 @@ class RollController:
                 "dalpha0_raw": float(raw[1]),
                 "dphi_amp": float(u[0]),
                 "dalpha0": float(u[1]),
-                "saturated": float(np.any(np.abs(raw) > lim)),
+                "saturated": float(np.any(sat)),
+                "dphi_amp_saturated": float(sat[0]),
+                "dalpha0_saturated": float(sat[1]),
+                "clearance_saturated": float(by_clearance),
                 "integrator_frozen": float(windup),
             }
         )
@@ -671,7 +829,10 @@ __all__ = [
     "LateralWingbeatMap",
     "RollGains",
     "RollController",
+    "RollClearanceWindow",
     "RollEffectiveness",
+    "roll_clearance_window",
+    "CLEARANCE_GRID",
     "body_lateral_state",
     "design_roll_gains",
     "lateral_map_from_stability",

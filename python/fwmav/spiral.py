@@ -12,7 +12,10 @@ schedule of :func:`fwmav.climb.gain_schedule`):
   turn rate would enter the pitch loop) and the roll channel of :mod:`fwmav.roll_control` (LQI through Δφ_amp and
   Δα0, gains designed on lateral wingbeat maps identified at the hover trim and at the steady planar climb,
   scheduled along the climb ramp). The roll command ramps from 0 to ``roll_cmd_rad`` over
-  ``roll_ramp_wingbeats`` once the climb ramp is over (``roll_start_wingbeat``, default the end of the ramp).
+  ``roll_ramp_wingbeats`` once the climb ramp is over (``roll_start_wingbeat``, default the end of the ramp). Δφ_amp
+  and Δα0 saturate at the box within which the wings keep ``clearance_margin_m`` of clearance at the hover trim and
+  at the steady planar climb (:func:`fwmav.roll_control.roll_clearance_window`, computed once per run), as well as
+  at the controller's limits.
 
 Both run for the same number of wingbeats. **Steady-state values** are taken over the last ``window`` wingbeats
 (:class:`SpiralSettings`): mean roll, yaw rate (least-squares slope of the unwrapped wingbeat-mean yaw), horizontal
@@ -40,6 +43,9 @@ from typing import Any
 
 import numpy as np
 
+from fwmav.clearance import DEFAULT_MARGIN_M
+from fwmav.climb import SCHEDULE_POINTS
+from fwmav.control import RAMP_WINGBEATS
 from fwmav.errors import ConfigError, SolverError, invalid
 from fwmav.jsonio import clean, json_default
 
@@ -55,7 +61,7 @@ ROLL_CMD_LIMIT = math.radians(30.0)
 #: largest deviation of the wingbeat-mean roll from the command over the steady window for a spiral to be called
 #: steady (rad): a fifth of the paper's 10° command (ASSUMED; the paper's Fig. 9 holds the roll to a fraction of a
 #: degree). Without it a roll oscillation that grows but has not yet crossed ``divergence_roll`` was reported steady:
-#: the 16-panel UVLM at Δf = 5 Hz, θ_cmd = 0.2 rad (session 15) swings to -43° by wingbeat 200 (window max-min 67°);
+#: the 16-panel UVLM at Δf = 5 Hz, θ_cmd = 0.2 rad swings to -43° by wingbeat 200 (window max-min 67°);
 #: at Δf = 4 Hz the same slow lateral oscillation grows from +-0.7° to +-1.3° over 200 wingbeats (window max-min
 #: 2.4°), within this bound.
 STEADY_ROLL_TOLERANCE_RAD = math.radians(2.0)
@@ -67,7 +73,9 @@ class SpiralSettings:
 
     wingbeats: int = field(default=200, metadata={"doc": "wingbeats of each run (spiral and planar)"})
     steps_per_wingbeat: int = field(default=16, metadata={"doc": "time steps per wingbeat"})
-    ramp_wingbeats: int = field(default=30, metadata={"doc": "ramp of the frequency and pitch command (wingbeats)"})
+    ramp_wingbeats: int = field(
+        default=RAMP_WINGBEATS, metadata={"doc": "ramp of the frequency and pitch command (wingbeats)"}
+    )
     roll_start_wingbeat: int | None = field(
         default=None, metadata={"doc": "wingbeat at which the roll command starts (default: end of the ramp)"}
     )
@@ -76,7 +84,7 @@ class SpiralSettings:
     )
     window: int = field(default=16, metadata={"doc": "wingbeats over which the steady-state values are taken"})
     schedule_points: tuple[float, ...] = field(
-        default=(0.0, 0.5, 1.0), metadata={"doc": "ramp progress of the pitch gain schedule's design points"}
+        default=SCHEDULE_POINTS, metadata={"doc": "ramp progress of the pitch gain schedule's design points"}
     )
     divergence_roll: float = field(default=math.radians(60.0), metadata={"doc": "|φ̄ - φ_cmd| meaning diverged"})
     divergence_pitch: float = field(default=math.radians(60.0), metadata={"doc": "|θ̄ - θ_cmd| meaning diverged"})
@@ -84,6 +92,14 @@ class SpiralSettings:
     steady_roll_tolerance: float = field(
         default=STEADY_ROLL_TOLERANCE_RAD,
         metadata={"doc": "largest |φ̄ - φ_cmd| over the window of a steady spiral (rad; STEADY_ROLL_TOLERANCE_RAD)"},
+    )
+    clearance_margin_m: float = field(
+        default=DEFAULT_MARGIN_M,
+        metadata={
+            "doc": "wing-wing and wing-body clearance (m) the roll inputs keep: Δφ_amp and Δα0 saturate at the box "
+            "of fwmav.roll_control.roll_clearance_window at the hover trim and the steady planar climb "
+            "(fwmav.clearance.DEFAULT_MARGIN_M)"
+        },
     )
 
     def __post_init__(self) -> None:
@@ -101,6 +117,9 @@ class SpiralSettings:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise invalid(name, v, "a number > 0")
+        m = self.clearance_margin_m
+        if isinstance(m, bool) or not (isinstance(m, (int, float)) and math.isfinite(m) and m >= 0):
+            raise invalid("clearance_margin_m", m, "a clearance in m >= 0")
 
     @property
     def roll_start(self) -> int:
@@ -170,10 +189,12 @@ def _fly(
     roll_gains: Any = None,
     roll_gains_final: Any = None,
     roll_cmd: float = 0.0,
+    roll_clearance: Any = None,
     model_options: dict[str, Any] | None = None,
     progress: bool = False,
 ) -> Flight:
-    """Fly one run: ``kind`` 'planar' (SymmetricLoads, no roll channel) or 'spiral' (full loads, roll channel)."""
+    """Fly one run: ``kind`` 'planar' (SymmetricLoads, no roll channel) or 'spiral' (full loads, roll channel,
+    saturating at ``roll_clearance``, a :class:`fwmav.roll_control.RollClearanceWindow`, as well as at its limits)."""
     from fwmav.aero import make_model
     from fwmav.climb import SymmetricLoads
     from fwmav.control import ComposedController, FrequencyRamp, ScheduledLQIPitchController
@@ -193,6 +214,7 @@ def _fly(
             start_wingbeat=s.roll_start,
             gains_final=roll_gains_final,
             schedule_wingbeats=s.ramp_wingbeats,
+            clearance=roll_clearance,
         )
         channels.append(roll)
     ctrl = ComposedController(channels)
@@ -339,6 +361,12 @@ class SpiralResult:
     source: str
     wall_time_s: float
     timings: dict[str, float] = field(default_factory=dict)
+    roll_clearance: Any = None
+
+    @property
+    def clearance_saturated_wingbeats(self) -> int:
+        """Wingbeats of the spiral in which a roll input was clipped at the clearance window."""
+        return int(sum(r.get("clearance_saturated", 0.0) > 0 for r in getattr(self.spiral, "roll_log", None) or []))
 
     @property
     def ok(self) -> bool:
@@ -441,6 +469,9 @@ class SpiralResult:
             "planar_footprint_m": self.planar_footprint_m,
             "footprint_ratio": self.footprint_m / self.planar_footprint_m if self.planar_footprint_m else math.nan,
             "weight_n": self.weight_n,
+            "clearance_margin_mm": self.settings.clearance_margin_m * 1e3,
+            "roll_clearance_window": None if self.roll_clearance is None else self.roll_clearance.as_dict(),
+            "clearance_saturated_wingbeats": self.clearance_saturated_wingbeats,
             "wingbeats": self.settings.wingbeats,
             "window": self.settings.window,
             "wall_time_s": self.wall_time_s,
@@ -491,6 +522,10 @@ class SpiralResult:
             + ", ".join(f"{k} {v:.1f} s" for k, v in self.timings.items())
             + ")",
         ]
+        if self.roll_clearance is not None:
+            lines.append(
+                f"  {self.roll_clearance.describe()}; clipped there in {self.clearance_saturated_wingbeats} wingbeats"
+            )
         if self.roll_gains_final is not None:
             lines.append("  climb-point " + self.roll_gains_final.report().replace("\n", "\n  "))
         return "\n".join(lines)
@@ -749,18 +784,35 @@ def run_spiral(
     from fwmav.kinematics import KinematicInputs
 
     climb_inputs = KinematicInputs(
-        phi0=float(inp[0]), delta_frequency=float(inp[3] - hover.vehicle.kinematics.frequency)
+        phi0=float(inp[0]),
+        delta_frequency=float(inp[3] - hover.vehicle.kinematics.frequency),
+        incidence_asymmetry=float(inp[4]),
     )
+    from fwmav.roll_control import roll_clearance_window
+
+    t1 = time.perf_counter()
+    climb_label = f"the steady planar climb (df {df:g} Hz, theta_cmd {th:g} rad)"
+    window = roll_clearance_window(
+        hover.vehicle,
+        s.clearance_margin_m,
+        [
+            KinematicInputs(),
+            climb_inputs.replace(incidence_asymmetry=float(inp[4]) if len(inp) > 4 else 0.0),
+        ],
+        labels=("the hover trim", climb_label),
+    )
+    timings["roll_clearance"] = time.perf_counter() - t1
+    say(window.describe())
     g1 = roll_gains_at(
         hover.vehicle,
         st,
         model,
         steps_per_wingbeat=s.steps_per_wingbeat,
         inputs=climb_inputs,
-        label=f"the steady planar climb (df {df:g} Hz, theta_cmd {th:g} rad)",
+        label=climb_label,
         model_options=model_options,
     )
-    timings["roll_gains"] = time.perf_counter() - t0
+    timings["roll_gains"] = time.perf_counter() - t0 - timings["roll_clearance"]
     say(g1.report())
     t0 = time.perf_counter()
     spiral = _fly(
@@ -773,6 +825,7 @@ def run_spiral(
         roll_gains=g0,
         roll_gains_final=g1,
         roll_cmd=roll,
+        roll_clearance=window,
         model_options=model_options,
         progress=progress,
     )
@@ -808,6 +861,7 @@ def run_spiral(
         source=source,
         wall_time_s=time.perf_counter() - t_start,
         timings=timings,
+        roll_clearance=window,
     )
 
 

@@ -42,60 +42,27 @@ for which the wingbeat-averaged applied force and moment vanish (Eqs. 7-8) while
 
 - *Hover* (speed 0): :data:`DEFAULT_FREE` = frequency, sweep bias, body pitch, three parameters for the three
   criteria: frequency sets F_z, sweep bias moves the mean lift fore-aft (M_y), body pitch tilts the stroke plane
-  (F_x). Quasi-steady: 24.37 Hz, 38.0 deg, 81.7 mW (free flight).
-- *Forward flight* (speed > 0): :data:`FORWARD_FREE` adds the mean rotation angle. With the hover set the whole
-  fore-aft balance falls on the body pitch, and the quasi-steady 3 m/s trim comes out nose-down (-20 deg, sweep
-  bias 56 deg), unlike any hawkmoth: measured body angles fall from about 40 deg in hover to about 15 deg at 5 m/s
-  (Willmott & Ellington 1997, J. Exp. Biol. 200:2705; ``hawkmoth-data.md``). A hawkmoth changes the asymmetry of
-  incidence between its half-strokes with speed (W&E 1997b, J. Exp. Biol. 200:2723: the mid-downstroke incidence
-  stays at 30-40 deg while the upstroke changes; with a stroke plane fixed in the body, the mean rotation angle is
-  the parameter that sets this asymmetry) and produces pitch torque with its mean rotation angle (Cheng, Deng &
-  Hedrick 2011, J. Exp. Biol. 214:4092). Four parameters for three criteria leave a one-parameter set of trims
-  (at 3 m/s: body pitch 2-38 deg all trim, with 28-47 mW); the quasi-steady default (wake models: "Wake-model
-  forward trims" below) picks the **least change from the hover
-  trim** (the *anchor*, its tethered-stage parameters): ``min |(x - x_hover)/s|`` subject to the criteria, with
-  the frequency scaled by the hover frequency (relative change) and the angles in rad (:func:`_newton_anchored`,
-  :func:`anchor_scale`). The physical ground: the moth's kinematics change gradually with speed, and one
-  continuous gait connects hover to cruise; the selection is a property of the trim, not of the path (a 3 m/s trim
-  seeded from hover equals the end of a 0-3 m/s continuation), and at speed 0 it is the hover trim itself, so the
-  family is continuous there. Quasi-steady results: body pitch 38.0, 35.5, 32.4, 27.0, 20.2 deg at 0, 0.75, 1.5,
-  2.25, 3 m/s, frequency 24.4 to 20.8 Hz, power 81.6 to 32.7 mW (free flight; tethered stage 67.5 to 30.3 mW, the
-  minimum-power speed of the hawkmoth is 2.2-2.7 m/s, Warfvinge et al. 2017). Limit: the sweep bias rises to 41 deg
-  at 3 m/s (the quasi-steady pitch balance at speed needs the mean lift moved aft whatever the pitch); a real moth
-  also tilts its stroke plane relative to the body, which the vehicle's body-fixed stroke plane cannot.
+  (F_x).
+- *Forward flight* (speed > 0): :data:`FORWARD_FREE` = frequency, half-stroke incidence asymmetry, stroke-plane
+  angle relative to the body, body pitch; the sweep bias stays at the hover trim's value, for what it is in the
+  paper, the pitch control input. These are the degrees of freedom a hawkmoth uses at speed: it tilts its stroke
+  plane relative to the body as its body angle falls from about 40 deg in hover toward 15 deg at 5 m/s, and keeps
+  the mid-downstroke incidence at 30-40 deg while the upstroke's changes (Willmott & Ellington 1997, J. Exp. Biol.
+  200:2705 and 200:2723). The incidence asymmetry moves the rotation at mid-stroke and not at the reversals
+  (:mod:`fwmav.kinematics`), where the trailing edges come closest: a shift of the mean rotation, or a sweep bias,
+  of 7-10 deg makes the built-in hawkmoth's wings collide (:mod:`fwmav.clearance`), 20 deg of asymmetry does not.
+  Four parameters for three criteria leave a one-parameter set of trims; the trim picks the **least change from
+  the hover trim** (the *anchor*, its tethered-stage parameters): ``min |(x - x_hover)/s|`` subject to the
+  criteria, with the frequency scaled by the hover frequency (relative change) and the angles in rad
+  (:func:`_newton_anchored`, :func:`anchor_scale`): the moth's kinematics change gradually with speed, one
+  continuous gait connects hover to cruise, the selection is a property of the trim, not of the path, and at
+  speed 0 it is the hover trim itself. Both models use it (``redundant_wake``); the validation case
+  ``trim_forward_gait`` prints the family of both side by side.
 
-**Wake-model forward trims** (``redundant_wake``, :data:`WAKE_HELD`). The least-change selection runs on the
-quasi-steady model; a UVLM trim with the four forward parameters holds the **sweep bias at the anchor's value** (the
-hover trim's, about 0 deg) and solves frequency, mean rotation and body pitch for the three criteria, started from
-the quasi-steady least-change trim at that speed (its frequency, mean rotation and pitch; finite-difference
-Jacobian). Measured (UVLM, default mesh, isolated body, 30 steps, 3 m/s, frequency 20.2 Hz, mean rotation -66 deg,
-pitch 20.4 deg, wingbeats 3-5 of a tethered run): the loads are periodic and smooth up to a sweep bias of 10 deg
-(F_z/(m g) = -0.465, -0.250 at 0 and 10 deg, equal to 1e-3 from the second wingbeat on), and break down beyond it
-(20 deg: F_x jumps between wingbeats, -1.71 to -1.99, power 96 mW; 35 deg: |F| ~ 1e4 m g; 41 deg, the quasi-steady
-least-change value: F_z = +9.1 m g, power 155 mW; the wings, swept to bias + 58 deg, run into their own wake, which
-the 3 m/s stream carries aft; not analysed further). So the quasi-steady least-change trim cannot seed the UVLM one,
-and the UVLM least-change solve (``redundant_wake='least-change'``) is drawn to that region: from hover it stopped
-at 3 m/s with "line search failed" (F_x -0.038, F_z -0.032, M_y -0.099 m g, 570 s); started on the UVLM solution set
-(the trim below) it wandered at sweep bias 15-18 deg for 19 iterations (200 s, optimality 0.03-0.2 against
-ANCHOR_TOL 1e-4) and was stopped. Holding the mean rotation at the quasi-steady trim's -66 deg instead (sweep bias,
-frequency and pitch free, from sweep bias 0) made no progress (F_z stayed at -0.34 m g over 7 iterations, the
-frequency fell to 14.7 Hz). Holding the sweep bias keeps the UVLM where it is valid; the price is the pitch: the
-fore-aft balance falls on mean rotation and body pitch and the 3 m/s UVLM trim is nose-down (measured, seeded by the
-UVLM hover trim as in ``fwmav design``, 4 x 10 panels and a 2-wingbeat wake: 23.49 Hz, mean rotation -96.9 deg,
-body pitch -19.7 deg, 55.8 mW tethered, 0.855 of the UVLM hover's 65.3 mW at 24.77 Hz; 7 iterations, 14 runs, 76
-UVLM wingbeats, 41 s; window means 1e-4, 2e-5, 2e-5 with σ ≤ 2e-6: at 3 m/s the wake is carried away and the
-wingbeat scatter is 1e-3 of the hover's; at the defaults of 2026-12-14, 8 x 10 panels, a 1-wingbeat wake and wake
-nodes passing through the wings: 23.81 Hz, -99.5 deg, -25.7 deg, 57.8 mW, 0.94 of the hover's 61.8 mW at 24.39 Hz,
-10 iterations, 93 runs, 292 UVLM wingbeats, 80 s on a loaded machine; with the nodes put back a core radius off the
-wings: 23.79 Hz, -99.4 deg, -25.7 deg, 57.7 mW, 20 s; with the wings' lattices seen from each other through the
-wake's core, ``cross_surface_core``, session 8: 23.84 Hz, -99.4 deg, -25.8 deg, 58.0 mW, 7 iterations, 68 runs, 9 s,
-and at 20 spanwise panels 24.00 Hz, -97.9 deg, -23.0 deg, 60.6 mW, where with the guard core the first tethered run
-of the search's Jacobian blew up and the trim failed; at the defaults of session 11, a 2-wingbeat wake convected
-with the combined core: 24.03 Hz, -98.9 deg, -25.9 deg, 58.8 mW, 0.89 of the hover's 66.2 mW at 24.97 Hz, 15.9 s
-in ``fwmav design``; at those of session 15, 16 spanwise panels: 24.15 Hz, -97.7 deg, -23.7 deg, 60.8 mW, 0.91 of
-the hover's 67.2 mW at 25.06 Hz, 8 iterations, 41 runs, 128 UVLM wingbeats, 33.9 s), like
-the quasi-steady hover-set trim: the power is a valid cruise trim's, the attitude is not a hawkmoth's.
-``'least-change'`` keeps the anchored solve on the wake model; the quasi-steady model always uses it.
+**Clearance** (``clearance_margin_m``, :mod:`fwmav.clearance`). Every iterate's kinematics must keep the margin
+between the wings and from the body: one that does not is refused (a :class:`~fwmav.clearance.ClearanceError`,
+which the line search treats as a failed step, halving it), and a trim that can only be met beyond the margin
+fails with the last refused iterate's clearance in its reason, rather than returning a gait no vehicle can fly.
 
 **Tethered runs and the settling criterion.** Newton runs last ``wingbeats_per_run`` wingbeats and their residual is
 the mean of the last ``average_wingbeats`` (model dependent defaults: quasi-steady 2 and 1, the model is stateless
@@ -158,6 +125,7 @@ from typing import Any
 
 import numpy as np
 
+from fwmav.clearance import DEFAULT_MARGIN_M, ClearanceError, require_clearance
 from fwmav.errors import ConfigError, SolverError, invalid
 from fwmav.jsonio import json_default
 from fwmav.kinematics import FourierSeries, WingKinematics
@@ -207,6 +175,17 @@ PARAMETERS: dict[str, Parameter] = {
             "mean rotation angle α0 = a0/2 of the rotation series (both wings)",
         ),
         Parameter(
+            "incidence_asymmetry",
+            "rad",
+            "deg",
+            _DEG,
+            math.radians(0.5),
+            math.radians(10.0),
+            "half-stroke incidence asymmetry δ: the rotation moves by δ (1 - cos 2ψ)/2, by δ at mid-downstroke and "
+            "mid-upstroke (the downstroke's incidence and the upstroke's change in opposite senses) and not at the "
+            "stroke reversals; δ = -2 × the rotation series' cos 2ψ coefficient",
+        ),
+        Parameter(
             "elevation_bias",
             "rad",
             "deg",
@@ -225,6 +204,15 @@ PARAMETERS: dict[str, Parameter] = {
             "peak-to-peak sweep (the sweep harmonics are scaled)",
         ),
         Parameter(
+            "stroke_plane_angle",
+            "rad",
+            "deg",
+            _DEG,
+            math.radians(0.5),
+            math.radians(10.0),
+            "stroke-plane angle β relative to the body, from x_b to x_sp, positive ventrally (both wings)",
+        ),
+        Parameter(
             "body_pitch",
             "rad",
             "deg",
@@ -240,14 +228,10 @@ PARAMETERS: dict[str, Parameter] = {
 #: body pitch (tilts the stroke plane, sets F_x) for the three longitudinal criteria.
 DEFAULT_FREE = ("frequency", "sweep_bias", "body_pitch")
 
-#: Default free parameters in forward flight (speed > 0): the hover set plus the mean rotation angle, four parameters
-#: for three criteria, the redundancy resolved by the least change from the hover trim (module docstring, "forward
-#: flight"). Mean rotation is the hawkmoth's own pitch-torque control (Cheng, Deng & Hedrick 2011, J. Exp. Biol.
-#: 214:4092) and the half-stroke asymmetry of incidence it sets is what changes with speed in the moth (Willmott &
-#: Ellington 1997b, J. Exp. Biol. 200:2723: the upstroke incidence changes while the mid-downstroke one stays at
-#: 30-40 deg); holding it fixed (the hover set) forces the whole fore-aft force balance onto the body pitch and gives
-#: a nose-down -20 deg cruise at 3 m/s, which no hawkmoth flies.
-FORWARD_FREE = ("frequency", "sweep_bias", "mean_rotation", "body_pitch")
+#: Default free parameters in forward flight (speed > 0): frequency, half-stroke incidence asymmetry, stroke-plane
+#: angle and body pitch, four parameters for three criteria, the redundancy resolved by the least change from the
+#: hover trim; the sweep bias stays at the hover trim's (module docstring, "Free parameters per speed").
+FORWARD_FREE = ("frequency", "incidence_asymmetry", "stroke_plane_angle", "body_pitch")
 
 #: stage-1 tolerance on the optimality of an anchored (redundant) trim: the component of the scaled distance to the
 #: anchor along the solution set, rad. The distance varies slowly along that set (at 3 m/s it changes by 1 % over
@@ -306,12 +290,11 @@ MIN_TRIM_STEPS_PER_WINGBEAT = {"quasi-steady": 4, "uvlm": 30, "none": 4}
 #: in :attr:`TrimResult.requested_steps_per_wingbeat`), refuse it (ConfigError), or run as asked (step studies)
 BELOW_MIN_STEPS_POLICIES = ("raise", "error", "allow")
 #: how a wake-model (not quasi-steady) trim with more free parameters than criteria is solved
-#: (:attr:`TrimSettings.redundant_wake`; module docstring, "Wake-model forward trims")
+#: (:attr:`TrimSettings.redundant_wake`)
 REDUNDANT_WAKE_METHODS = ("hold-anchor", "least-change")
-#: the parameter a wake-model forward trim holds at the anchor's value (``redundant_wake='hold-anchor'``): the sweep
-#: bias, because the UVLM loads at 3 m/s break down beyond about 15 deg of it (module docstring, "Wake-model forward
-#: trims"), where the quasi-steady least-change trim puts it (41 deg)
-WAKE_HELD = ("sweep_bias",)
+#: the parameter a wake-model forward trim holds at the quasi-steady least-change trim's value with
+#: ``redundant_wake='hold-anchor'``
+WAKE_HELD = ("stroke_plane_angle",)
 
 
 def min_trim_steps_per_wingbeat(model: str) -> int:
@@ -363,10 +346,14 @@ def get_parameter(vehicle: Any, pitch: float, name: str) -> float:
         return float(k.sweep.mean)
     if name == "mean_rotation":
         return float(k.rotation.mean)
+    if name == "incidence_asymmetry":
+        return float(-2.0 * k.rotation.a[1])
     if name == "elevation_bias":
         return float(k.elevation.mean)
     if name == "stroke_amplitude":
         return float(k.sweep.peak_to_peak())
+    if name == "stroke_plane_angle":
+        return float(vehicle.stroke_plane_angle)
     if name == "body_pitch":
         return float(pitch)
     raise invalid("trim parameter", name, f"one of {', '.join(PARAMETERS)}")
@@ -376,6 +363,7 @@ def apply_parameters(vehicle: Any, pitch: float, values: dict[str, float]) -> tu
     """A copy of ``vehicle`` with the kinematic parameters in ``values`` (SI) applied, and the body pitch (rad)."""
     k = vehicle.kinematics
     sweep, rot, elev, freq = k.sweep, k.rotation, k.elevation, k.frequency
+    beta = vehicle.stroke_plane_angle
     for name, value in values.items():
         v = float(value)
         if not math.isfinite(v):
@@ -388,6 +376,13 @@ def apply_parameters(vehicle: Any, pitch: float, values: dict[str, float]) -> tu
             sweep = replace(sweep, a0=2.0 * v)
         elif name == "mean_rotation":
             rot = replace(rot, a0=2.0 * v)
+        elif name == "incidence_asymmetry":
+            # hold the rotation at both reversals (psi = 0, pi): a change of the cos 2psi coefficient by -dv/2 is
+            # balanced by the mean a0/2 moving by +dv/2, so mid-stroke moves by dv and the reversals do not
+            dv = v + 2.0 * rot.a[1]
+            a = list(rot.a)
+            a[1] = -0.5 * v
+            rot = FourierSeries(rot.a0 + dv, tuple(a), rot.b)
         elif name == "elevation_bias":
             elev = replace(elev, a0=2.0 * v)
         elif name == "stroke_amplitude":
@@ -396,12 +391,16 @@ def apply_parameters(vehicle: Any, pitch: float, values: dict[str, float]) -> tu
                 raise SolverError(f"trim search left the physical range: stroke amplitude {math.degrees(v):.4g} deg")
             s = v / pp
             sweep = FourierSeries(sweep.a0, tuple(s * a for a in sweep.a), tuple(s * b for b in sweep.b))
+        elif name == "stroke_plane_angle":
+            if abs(v) > math.pi / 2:
+                raise SolverError(f"trim search left the physical range: stroke-plane angle {math.degrees(v):.4g} deg")
+            beta = v
         elif name == "body_pitch":
             pitch = v
         else:
             raise invalid("trim parameter", name, f"one of {', '.join(PARAMETERS)}")
     kin = WingKinematics(frequency=freq, sweep=sweep, elevation=elev, rotation=rot)
-    return vehicle.with_(kinematics=kin), float(pitch)
+    return vehicle.with_(kinematics=kin, stroke_plane_angle=beta), float(pitch)
 
 
 # --- settings -----------------------------------------------------------------------------------------------------
@@ -469,11 +468,13 @@ class TrimSettings:
     )
     model_options: dict[str, Any] = field(default_factory=dict, metadata={"doc": "options of the aerodynamic model"})
     redundant_wake: str = field(
-        default="hold-anchor",
+        default="least-change",
         metadata={
-            "doc": "a wake model's trim with more free parameters than criteria (forward flight): 'hold-anchor' "
-            "(the sweep bias held at the anchor's value, the other three solved for the 3 criteria, seeded by the "
-            "quasi-steady trim of that square problem) or 'least-change' (the anchored solve on the wake model)"
+            "doc": "a wake model's trim with more free parameters than criteria (forward flight): 'least-change' "
+            "(the anchored solve on the wake model itself, from its seed) or "
+            "'hold-anchor' (the stroke-plane angle held at the quasi-steady least-change trim's value, the other "
+            "three solved for the 3 criteria: cheaper, but it puts the wake model's trim on the quasi-steady "
+            "model's stroke plane)"
         },
     )
     below_min_steps: str = field(
@@ -483,8 +484,18 @@ class TrimSettings:
             "'raise' it to the minimum (logged), 'error' (ConfigError) or 'allow' (run as asked)"
         },
     )
+    clearance_margin_m: float = field(
+        default=DEFAULT_MARGIN_M,
+        metadata={
+            "doc": "wing-wing and wing-body clearance (m) every iterate must keep: kinematics closer than this "
+            "are refused (fwmav.clearance), and a trim that needs them fails with that reason"
+        },
+    )
 
     def __post_init__(self) -> None:
+        m = self.clearance_margin_m
+        if not (isinstance(m, (int, float)) and math.isfinite(m) and m >= 0):
+            raise invalid("clearance_margin_m", m, "a clearance in m >= 0")
         if int(self.steps_per_wingbeat) != self.steps_per_wingbeat or self.steps_per_wingbeat < 4:
             raise invalid("steps_per_wingbeat", self.steps_per_wingbeat, "an integer >= 4")
         for name in ("wingbeats_per_run", "average_wingbeats", "verify_wingbeats"):
@@ -1604,8 +1615,15 @@ def trim(
     def at(x_: np.ndarray) -> tuple[Any, float]:
         return apply_parameters(base, pitch0, dict(zip(free_t, x_, strict=False)))
 
+    refused: list[str] = []  # why iterates were refused (the clearance), for the failure message
+
     def tethered_fun(x_: np.ndarray) -> tuple[np.ndarray, Any]:
         veh, pitch = at(x_)
+        try:
+            require_clearance(veh, settings.clearance_margin_m, what="trim iterate")
+        except ClearanceError as exc:
+            refused.append(str(exc))
+            raise
         tl = tethered_loads(
             veh,
             speed,
@@ -1697,6 +1715,8 @@ def trim(
     else:
         out1 = _newton(tethered_fun, x_start, h, max_step, **newton_kw)
     failure = None if out1.failure is None else "tethered stage: " + out1.failure
+    if failure is not None and refused:
+        failure += f"; the trim would need colliding wings (last refused iterate: {refused[-1]})"
     x1 = out1.x
     # independent verification run: the Newton runs' transient, then a window whose mean, scatter and drift decide
     n_trans = n_run - n_avg
@@ -1912,17 +1932,9 @@ def _trim_held(
     say: Callable[[str], None],
 ) -> TrimResult:
     """A wake-model trim with more free parameters than criteria, ``redundant_wake='hold-anchor'`` (module
-    docstring, "Wake-model forward trims"): the parameters ``held_names`` stay at the anchor's values; the other
-    three solve the three criteria, started from the quasi-steady least-change trim at ``speed`` (same anchor)."""
-    held = {n: float(anchor_values[n]) for n in held_names}
+    docstring, "Forward flight"): the parameters ``held_names`` stay at the quasi-steady least-change trim's values
+    at ``speed`` (same anchor); the other three solve the three criteria, started from that trim."""
     square = tuple(n for n in free if n not in held_names)
-    say(
-        f"{model} trim with {len(free)} free parameters (redundant_wake='hold-anchor'): "
-        + ", ".join(
-            f"{n} held at the anchor's {_display(n, v):.4f} {PARAMETERS[n].display_unit}" for n, v in held.items()
-        )
-        + f"; {', '.join(square)} solved for the 3 criteria, from the quasi-steady least-change trim"
-    )
     qs = trim(
         vehicle,
         speed,
@@ -1941,6 +1953,15 @@ def _trim_held(
             f"the quasi-steady least-change trim at {speed:g} m/s that starts the {model} trim did not converge "
             f"({qs.failure})"
         )
+    held = {n: float(qs.tethered["parameters"][n]) for n in held_names}
+    say(
+        f"{model} trim with {len(free)} free parameters (redundant_wake='hold-anchor'): "
+        + ", ".join(
+            f"{n} held at the quasi-steady least-change trim's {_display(n, v):.4f} {PARAMETERS[n].display_unit}"
+            for n, v in held.items()
+        )
+        + f"; {', '.join(square)} solved for the 3 criteria, from that trim"
+    )
     start = {n: float(qs.tethered["parameters"][n]) for n in square}
     if seed_result is not None:
         src, pitch_src = seed_result.tethered_vehicle, seed_result.tethered_pitch_rad
@@ -2108,6 +2129,8 @@ def periodic_free_flight(
 
     def fun(x: np.ndarray) -> tuple[np.ndarray, Any]:
         veh, _ = apply_parameters(vehicle, pitch, dict(zip(kin, x[:nk], strict=False)))
+        if nk:
+            require_clearance(veh, settings.clearance_margin_m, what="free-flight trim iterate")
         hist = free_flight_wingbeat(veh, model, x[nk:], settings)
         cnt.runs += 1
         cnt.wingbeats += 1

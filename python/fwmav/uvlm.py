@@ -20,7 +20,8 @@ returns the body's force and moment (``StepLoads.body_force_G``, ``body_moment_G
 
 Options are named values (``wake="free" | "prescribed"``, ``core="vatistas2" | "scully" | "rankine"``,
 ``core_growth="lamb-oseen" | "constant"``, ``lev="off" | "polhamus"``, ``wing_crossing="put-back" |
-"pass-through"``, ``cross_surface_core="wake" | "guard"``); defaults are the Rust core's.
+"pass-through"``, ``cross_surface_core="wake" | "guard"``, ``intersection_check="error" | "off"``); defaults are
+the Rust core's.
 """
 
 from __future__ import annotations
@@ -124,6 +125,8 @@ class Simulation:
         cross_surface_core: str | None = None,
         wake_shedding: str | None = None,
         convection_core: str | None = None,
+        intersection_check: str | None = None,
+        surface_names: Sequence[str] | None = None,
     ) -> None:
         """Options left at None take the Rust core's defaults (see :meth:`options`); ``wake_max_rows=None``
         means an unbounded wake and ``-1`` the core's default bound. ``body``: a closed body mesh solved with the
@@ -136,7 +139,12 @@ class Simulation:
         the air has left the trailing edge by a panel chord; Rust ``uvlm_core::wake::WakeShedding``).
         ``convection_core``: the core with which a wake node sees the segments that convect it, ``"combined"``
         (default since session 11: r² = r_segment² + r_node², the node's own core r_c(age) added, the field averaged
-        over the node's core) or ``"segment"`` (each segment's own; Rust ``SolverOptions::convection_core``)."""
+        over the node's core) or ``"segment"`` (each segment's own; Rust ``SolverOptions::convection_core``).
+        ``intersection_check``: ``"error"`` (default: a step whose surfaces, as posed, pass through each other raises
+        :class:`fwmav.errors.GeometryError` naming the two surfaces, the step and the penetration depth, instead of
+        returning the meaningless loads of interpenetrating lattices; Rust ``uvlm_core::intersection``) or ``"off"``
+        (no check). ``surface_names``: one name per surface for such messages (e.g. ``["left wing", "right
+        wing"]``; default "surface k")."""
         self.surfaces = list(surfaces)
         if wake_span_refinement is not None and (
             isinstance(wake_span_refinement, bool)
@@ -147,6 +155,8 @@ class Simulation:
         if wake_max_rows is not None and wake_max_rows != -1 and wake_max_rows < 1:
             raise invalid("wake_max_rows", wake_max_rows, "None (unbounded) or at least 1 row")
         rows = None if wake_max_rows == -1 else (0 if wake_max_rows is None else int(wake_max_rows))
+        if isinstance(surface_names, (str, bytes)):
+            raise invalid("surface_names", surface_names, "a sequence of names, one per surface")
         self._solver = _core.UvlmSolver(
             self.surfaces,
             rho=rho,
@@ -166,6 +176,8 @@ class Simulation:
             cross_surface_core=cross_surface_core,
             wake_shedding=wake_shedding,
             convection_core=convection_core,
+            intersection_check=intersection_check,
+            surface_names=None if surface_names is None else [str(n) for n in surface_names],
         )
         self.has_body = body is not None
 

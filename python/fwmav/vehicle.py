@@ -174,12 +174,16 @@ class Body:
 class Planform:
     """Flat wing planform in the wing frame w: leading and trailing edge x (m) at span stations y = r_hat·R.
 
-    ``x_le >= x_te``; the span axis (the rotation axis of the wing, x = 0) passes through the hinge."""
+    ``x_le >= x_te``; the span axis (the rotation axis of the wing, x = 0) passes through the hinge. The wing's
+    surface starts at ``root_cutout`` (m from the hinge along the span, 0 by default): inboard of it the wing is
+    only its root spar on the span axis, which carries no aerodynamic load and no mass. The outline stations may
+    start at 0 whatever the cut-out; every property below integrates over the surface only."""
 
     span: float
     r_hat: np.ndarray
     x_le: np.ndarray
     x_te: np.ndarray
+    root_cutout: float = 0.0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "span", _positive("wing.length", self.span))
@@ -192,19 +196,28 @@ class Planform:
             raise invalid("wing.planform r_hat", r.tolist(), "increasing stations from 0 to 1")
         if np.any(le - te < 0):
             raise invalid("wing.planform chord", (le - te).tolist(), "x_le >= x_te everywhere")
+        cut = _finite("wing.planform.root_cutout", self.root_cutout)
+        if not 0.0 <= cut < 0.9 * self.span:
+            raise invalid(
+                "wing.planform.root_cutout", cut, f"a station in m from 0 to 0.9 x the wing length {self.span}"
+            )
         object.__setattr__(self, "r_hat", r)
         object.__setattr__(self, "x_le", le)
         object.__setattr__(self, "x_te", te)
+        object.__setattr__(self, "root_cutout", cut)
         if self.area <= 0:
             raise invalid("wing planform area", self.area, "> 0")
 
     @classmethod
-    def beta(cls, span: float, mean_chord: float, r2_hat: float, pitch_axis: float, n: int = 41) -> Planform:
+    def beta(
+        cls, span: float, mean_chord: float, r2_hat: float, pitch_axis: float, n: int = 41, root_cutout: float = 0.0
+    ) -> Planform:
         """Ellington's (1984, Phil. Trans. R. Soc. B 305:17, part II) beta-distribution planform.
 
         ``c(r̂) = c̄ r̂^p (1 - r̂)^q / B(p+1, q+1)`` with p, q from the first and second moments of area,
         ``r̂1 = (r̂2 / 0.929)^(1/0.732)`` (Ellington's empirical r̂1-r̂2 relation). ``pitch_axis`` is the distance of
-        the span axis behind the leading edge as a fraction of the local chord (x̂0)."""
+        the span axis behind the leading edge as a fraction of the local chord (x̂0). ``mean_chord`` and ``r2_hat``
+        describe the whole outline; a ``root_cutout`` (m) then removes the surface inboard of it."""
         from scipy.special import beta as beta_fn
 
         span = _positive("wing.length", span)
@@ -220,41 +233,61 @@ class Planform:
         p, q = r1 * k, (1.0 - r1) * k
         rh = np.linspace(0.0, 1.0, n)
         c = c_bar * rh**p * (1.0 - rh) ** q / beta_fn(p + 1.0, q + 1.0)
-        return cls(span, rh, x0 * c, -(1.0 - x0) * c)
+        return cls(span, rh, x0 * c, -(1.0 - x0) * c, root_cutout)
+
+    def surface_stations(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Span stations y (m) of the surface, from the root cut-out to the tip, with their edges x_le, x_te (m):
+        the outline's own stations outboard of the cut-out (the outline unchanged when there is none)."""
+        y_all = self.r_hat * self.span
+        if self.root_cutout <= 0.0:
+            return y_all, self.x_le, self.x_te
+        y = np.concatenate([[self.root_cutout], y_all[y_all > self.root_cutout]])
+        le = np.interp(y / self.span, self.r_hat, self.x_le)
+        te = np.interp(y / self.span, self.r_hat, self.x_te)
+        return y, le, te
 
     @property
     def area(self) -> float:
-        return float(np.trapezoid(self.x_le - self.x_te, self.r_hat) * self.span)
+        y, le, te = self.surface_stations()
+        return float(np.trapezoid(le - te, y))
 
     @property
     def mean_chord(self) -> float:
         return self.area / self.span
 
     def r_moment_hat(self, k: int) -> float:
-        """Non-dimensional k-th moment of area radius r̂_k (Ellington 1984)."""
-        c = self.x_le - self.x_te
-        return float((np.trapezoid(c * self.r_hat**k, self.r_hat) / np.trapezoid(c, self.r_hat)) ** (1.0 / k))
+        """Non-dimensional k-th moment of area radius r̂_k (Ellington 1984), over the surface."""
+        y, le, te = self.surface_stations()
+        c, rh = le - te, y / self.span
+        return float((np.trapezoid(c * rh**k, rh) / np.trapezoid(c, rh)) ** (1.0 / k))
 
     def edges_at(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Leading- and trailing-edge x (m) at span positions y (m)."""
-        rh = np.asarray(y, dtype=float) / self.span
-        return np.interp(rh, self.r_hat, self.x_le), np.interp(rh, self.r_hat, self.x_te)
+        """Leading- and trailing-edge x (m) at span positions y (m); both 0 (no chord) inboard of the cut-out."""
+        y = np.asarray(y, dtype=float)
+        rh = y / self.span
+        le, te = np.interp(rh, self.r_hat, self.x_le), np.interp(rh, self.r_hat, self.x_te)
+        if self.root_cutout > 0.0:
+            spar = y < self.root_cutout
+            le, te = np.where(spar, 0.0, le), np.where(spar, 0.0, te)
+        return le, te
 
     def strips(self, n: int) -> dict[str, np.ndarray]:
-        """``n`` equal-width blade elements: mid-span y, width dy, x_le, x_te, chord (all m)."""
+        """``n`` equal-width blade elements over the surface: mid-span y, width dy, x_le, x_te, chord (all m)."""
         if n < 1:
             raise invalid("n_strips", n, ">= 1")
-        edges = np.linspace(0.0, self.span, n + 1)
+        edges = np.linspace(self.root_cutout, self.span, n + 1)
         y = 0.5 * (edges[1:] + edges[:-1])
         le, te = self.edges_at(y)
         return {"y": y, "dy": np.diff(edges), "x_le": le, "x_te": te, "chord": le - te}
 
     def mesh(self, n_span: int = 12, n_chord: int = 4) -> tuple[np.ndarray, np.ndarray]:
-        """Flat structured mesh in w (z = 0): points ((n_span+1)(n_chord+1), 3) and quads (n_span n_chord, 4).
+        """Flat structured mesh of the surface in w (z = 0): points ((n_span+1)(n_chord+1), 3) and quads
+        (n_span n_chord, 4), cosine-spaced from the root cut-out to the tip.
 
         Spanwise index outer, chordwise inner (leading edge first); normals along +z_w."""
-        y = self.span * (0.5 - 0.5 * np.cos(np.linspace(0.0, math.pi, n_span + 1)))
-        le, te = self.edges_at(y)
+        y0 = self.root_cutout
+        y = y0 + (self.span - y0) * (0.5 - 0.5 * np.cos(np.linspace(0.0, math.pi, n_span + 1)))
+        le, te = self.edges_at(np.maximum(y, y0))
         s = np.linspace(0.0, 1.0, n_chord + 1)
         X = le[:, None] + (te - le)[:, None] * s[None, :]
         Y = np.repeat(y[:, None], n_chord + 1, axis=1)
@@ -297,10 +330,8 @@ class WingMass:
         A flat plate has I_zz = I_xx + I_yy exactly; a tiny out-of-plane thickness term (1e-6 of I_zz) keeps the
         tensor strictly inside the triangle inequality."""
         mass = _positive("wing.mass", mass)
-        edges = np.linspace(0.0, planform.span, n + 1)
-        y = 0.5 * (edges[1:] + edges[:-1])
-        dy = np.diff(edges)
-        le, te = planform.edges_at(y)
+        st = planform.strips(n)
+        y, dy, le, te = st["y"], st["dy"], st["x_le"], st["x_te"]
         c = le - te
         sigma = mass / float(np.sum(c * dy))
         Sx = np.sum(0.5 * (le**2 - te**2) * dy)  # ∫ x dA
@@ -410,6 +441,7 @@ _SCHEMA: dict[str, Any] = {
             "r_hat": list,
             "x_le": list,
             "x_te": list,
+            "root_cutout": float,
         },
         "mass": float,
         "inertia": (str, list),
@@ -434,6 +466,7 @@ _OPTIONAL = {
     "wing.planform.r_hat",
     "wing.planform.x_le",
     "wing.planform.x_te",
+    "wing.planform.root_cutout",
     "wing.com",
 }
 
@@ -482,12 +515,18 @@ def vehicle_from_dict(data: dict[str, Any], source: str = "") -> Vehicle:
         for key in ("mean_chord", "r2_hat", "pitch_axis_chord_fraction"):
             if key not in pf:
                 raise ConfigError(f"missing vehicle key 'wing.planform.{key}' (required by kind = 'beta')")
-        planform = Planform.beta(w["length"], pf["mean_chord"], pf["r2_hat"], pf["pitch_axis_chord_fraction"])
+        planform = Planform.beta(
+            w["length"],
+            pf["mean_chord"],
+            pf["r2_hat"],
+            pf["pitch_axis_chord_fraction"],
+            root_cutout=pf.get("root_cutout", 0.0),
+        )
     elif kind == "table":
         for key in ("r_hat", "x_le", "x_te"):
             if key not in pf:
                 raise ConfigError(f"missing vehicle key 'wing.planform.{key}' (required by kind = 'table')")
-        planform = Planform(w["length"], pf["r_hat"], pf["x_le"], pf["x_te"])
+        planform = Planform(w["length"], pf["r_hat"], pf["x_le"], pf["x_te"], pf.get("root_cutout", 0.0))
     else:
         raise invalid("wing.planform.kind", kind, "'beta' or 'table'")
     inertia = w["inertia"]
@@ -508,7 +547,7 @@ def vehicle_from_dict(data: dict[str, Any], source: str = "") -> Vehicle:
         elevation=_series_deg("kinematics.elevation_deg", k["elevation_deg"]),
         rotation=_series_deg("kinematics.rotation_deg", k["rotation_deg"]),
     )
-    return Vehicle(
+    vehicle = Vehicle(
         name=str(data["name"]),
         body=body,
         planform=planform,
@@ -519,6 +558,39 @@ def vehicle_from_dict(data: dict[str, Any], source: str = "") -> Vehicle:
         air_density=data["air"]["density"],
         gravity=data.get("gravity", STANDARD_GRAVITY),
         source=source,
+    )
+    check_nominal_clearance(vehicle)
+    return vehicle
+
+
+def check_nominal_clearance(vehicle: Vehicle) -> None:
+    """A vehicle file's own kinematics must be flyable: its nominal wingbeat keeps the default clearance margin
+    (:data:`fwmav.clearance.DEFAULT_MARGIN_M`) between the wings and from the body. Otherwise a
+    :class:`ConfigError` names the gap, where it is reached, and the parameter to change."""
+    from dataclasses import replace as _replace
+
+    from fwmav.clearance import DEFAULT_MARGIN_M, root_cutout_for, wingbeat_clearance
+
+    c = wingbeat_clearance(vehicle)
+    if c.clears(DEFAULT_MARGIN_M):
+        return
+    if c.wing_body.gap_m < DEFAULT_MARGIN_M:
+        try:
+            cut = root_cutout_for(vehicle.with_(planform=_replace(vehicle.planform, root_cutout=0.0)))
+            hint = f"wing.planform.root_cutout of at least {cut:.4g} m (it is {vehicle.planform.root_cutout:g})"
+        except ConfigError:
+            hint = "wing.hinge_b further from the body or smaller kinematics.sweep_deg / rotation_deg amplitudes"
+        raise invalid(
+            "vehicle wing-body clearance",
+            f"{c.wing_body.gap_m * 1e3:+.2f} mm",
+            f"at least {DEFAULT_MARGIN_M * 1e3:g} mm over the nominal wingbeat (reached {c.wing_body.describe()}): "
+            f"set {hint}",
+        )
+    raise invalid(
+        "vehicle wing-wing clearance",
+        f"{c.wing_wing.gap_m * 1e3:+.2f} mm",
+        f"at least {DEFAULT_MARGIN_M * 1e3:g} mm over the nominal wingbeat (reached {c.wing_wing.describe()}): move "
+        "wing.hinge_b[1] outward, or reduce the sweep amplitude or mean sweep (kinematics.sweep_deg)",
     )
 
 
@@ -551,6 +623,7 @@ __all__ = [
     "check_inertia",
     "inertia_from_six",
     "vehicle_from_dict",
+    "check_nominal_clearance",
     "load_vehicle",
     "hawkmoth",
     "STANDARD_GRAVITY",

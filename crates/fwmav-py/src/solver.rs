@@ -7,6 +7,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use uvlm_core::biot_savart::CoreGrowth;
 use uvlm_core::geometry::{RigidMotion, Vec3};
+use uvlm_core::intersection::IntersectionCheck;
 use uvlm_core::loads::LevModel;
 use uvlm_core::solver::{self, ConvectionCore, CrossSurfaceCore, SolverOptions};
 use uvlm_core::wake::{WakeModel, WakeShedding, WingCrossing};
@@ -57,6 +58,18 @@ fn parse_convection_core(name: &str) -> PyResult<ConvectionCore> {
             "convection_core",
             format!("{other:?}"),
             "'segment' or 'combined'",
+        )),
+    }
+}
+
+fn parse_intersection_check(name: &str) -> PyResult<IntersectionCheck> {
+    match name {
+        "error" => Ok(IntersectionCheck::Error),
+        "off" => Ok(IntersectionCheck::Off),
+        other => Err(config_error(
+            "intersection_check",
+            format!("{other:?}"),
+            "'error' or 'off'",
         )),
     }
 }
@@ -115,14 +128,15 @@ impl UvlmSolver {
     /// Every option left as None takes the Rust core's default (`SolverOptions::default()`, documented there).
     /// `wake_max_rows = 0` means an unbounded wake. `body`: a closed body solved together with the surfaces
     /// (`uvlm_core::wing_body`); `step` then takes one more motion row (the body frame, last) and returns one more
-    /// load row (the body, last). `surfaces` may be empty when there is a body.
+    /// load row (the body, last). `surfaces` may be empty when there is a body. `surface_names`: one name per
+    /// surface for error messages (e.g. "left wing"); without them messages say "surface k".
     #[new]
     #[pyo3(signature = (
         surfaces, rho = None, freestream_g = None, wake = None, core = None, core_radius_m = None,
         core_growth = None, eddy_viscosity_coefficient = None, kinematic_viscosity = None,
         bound_core_radius_m = None, wake_max_rows = None, lev = None, body = None, body_far_field_ratio = None,
         wing_crossing = None, wake_span_refinement = None, cross_surface_core = None, wake_shedding = None,
-        convection_core = None
+        convection_core = None, intersection_check = None, surface_names = None
     ))]
     #[allow(clippy::too_many_arguments)]
     fn new(
@@ -145,6 +159,8 @@ impl UvlmSolver {
         cross_surface_core: Option<&str>,
         wake_shedding: Option<&str>,
         convection_core: Option<&str>,
+        intersection_check: Option<&str>,
+        surface_names: Option<Vec<String>>,
     ) -> PyResult<Self> {
         let mut options = SolverOptions::default();
         if let Some(v) = rho {
@@ -208,8 +224,14 @@ impl UvlmSolver {
         if let Some(name) = convection_core {
             options.convection_core = parse_convection_core(name)?;
         }
+        if let Some(name) = intersection_check {
+            options.intersection_check = parse_intersection_check(name)?;
+        }
         let meshes = surfaces.into_iter().map(|s| s.inner).collect();
-        let inner = solver::UvlmSolver::with_body(meshes, body.map(|b| b.inner), options).map_err(to_pyerr)?;
+        let mut inner = solver::UvlmSolver::with_body(meshes, body.map(|b| b.inner), options).map_err(to_pyerr)?;
+        if let Some(names) = surface_names {
+            inner.set_surface_names(names).map_err(to_pyerr)?;
+        }
         Ok(Self { inner })
     }
 
@@ -275,6 +297,13 @@ impl UvlmSolver {
             match o.convection_core {
                 ConvectionCore::Segment => "segment",
                 ConvectionCore::Combined => "combined",
+            },
+        )?;
+        d.set_item(
+            "intersection_check",
+            match o.intersection_check {
+                IntersectionCheck::Error => "error",
+                IntersectionCheck::Off => "off",
             },
         )?;
         Ok(d)

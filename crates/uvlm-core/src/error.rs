@@ -9,7 +9,8 @@ use std::fmt;
 pub enum ErrorKind {
     /// A user input is malformed: NaN, wrong shape, out of range.
     Input,
-    /// A mesh is degenerate: zero-area or inverted panels, open or inconsistently oriented body.
+    /// A mesh is degenerate (zero-area or inverted panels, open or inconsistently oriented body), or the posed
+    /// surfaces intersect.
     Geometry,
     /// The numerical solve failed: singular system, non-finite result.
     Solver,
@@ -30,6 +31,60 @@ pub enum UvlmError {
     /// The solve failed or produced non-finite values.
     #[error("solver failure in {stage}: {detail}")]
     Solver { stage: String, detail: String },
+    /// Two lifting surfaces intersect at a step (`intersection`); boxed to keep the error small.
+    #[error("{}", intersection_message(.0))]
+    Intersection(Box<SurfaceIntersection>),
+}
+
+/// Where two lifting surfaces intersect at a step: they pass through each other, or lie on each other in one plane
+/// (`coplanar`). `depth_m` is the penetration depth of `intersection::Intersection`, `point_g` the deepest common
+/// point (G, m), `panel_first` and `panel_second` the panels (i, j) of each surface that hold it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SurfaceIntersection {
+    pub first: String,
+    pub second: String,
+    pub step: usize,
+    pub time_s: f64,
+    pub depth_m: f64,
+    pub point_g: [f64; 3],
+    pub panel_first: (usize, usize),
+    pub panel_second: (usize, usize),
+    pub coplanar: bool,
+}
+
+/// The message of [`UvlmError::Intersection`] (one line; a length in mm, or in m below a micrometre).
+fn intersection_message(e: &SurfaceIntersection) -> String {
+    let SurfaceIntersection {
+        first,
+        second,
+        step,
+        time_s,
+        depth_m,
+        point_g: p,
+        panel_first: (i1, j1),
+        panel_second: (i2, j2),
+        coplanar,
+    } = e;
+    let depth = if *depth_m >= 1e-6 {
+        format!("{:.3} mm", depth_m * 1e3)
+    } else {
+        format!("{depth_m:.3e} m")
+    };
+    let how = if *coplanar {
+        "lie on each other in one plane"
+    } else {
+        "pass through each other"
+    };
+    format!(
+        "lifting surfaces intersect at step {step} (t = {time_s:.6e} s): {first} and {second} {how}, their common \
+         points reaching {depth} inside both surfaces (distance from the nearer surface edge; deepest at ({:.3}, \
+         {:.3}, {:.3}) mm in G, panel (i={i1}, j={j1}) of {first} and (i={i2}, j={j2}) of {second}); expected lifting \
+         surfaces that do not intersect, which is all a vortex lattice can represent (check the kinematics and the \
+         surfaces' placement; intersection_check = \"off\" skips this check)",
+        p[0] * 1e3,
+        p[1] * 1e3,
+        p[2] * 1e3,
+    )
 }
 
 impl UvlmError {
@@ -55,7 +110,7 @@ impl UvlmError {
     pub fn kind(&self) -> ErrorKind {
         match self {
             UvlmError::InvalidInput { .. } => ErrorKind::Input,
-            UvlmError::Geometry { .. } => ErrorKind::Geometry,
+            UvlmError::Geometry { .. } | UvlmError::Intersection(_) => ErrorKind::Geometry,
             UvlmError::Solver { .. } => ErrorKind::Solver,
         }
     }

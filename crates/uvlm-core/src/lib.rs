@@ -9,9 +9,10 @@ pub mod body_mesh;
 pub mod error;
 pub mod panel_influence;
 
-pub use error::{ErrorKind, Result, UvlmError};
+pub use error::{ErrorKind, Result, SurfaceIntersection, UvlmError};
 pub mod biot_savart;
 pub mod geometry;
+pub mod intersection;
 pub mod lattice;
 pub mod loads;
 pub mod solver;

@@ -28,8 +28,9 @@
 use crate::biot_savart::{self, CoreGrowth, Segments, VortexCore};
 use crate::body::Flow;
 use crate::body_mesh::BodyMesh;
-use crate::error::{check_finite, check_positive, Result, UvlmError};
+use crate::error::{check_finite, check_positive, Result, SurfaceIntersection, UvlmError};
 use crate::geometry::{check_finite_vec, RigidMotion, Vec3};
+use crate::intersection::{self, IntersectionCheck, PosedLattice};
 use crate::lattice::SurfaceMesh;
 use crate::loads::{LevModel, StepLoads, SurfaceLoads};
 use crate::panel_influence::DEFAULT_FAR_FIELD_RATIO;
@@ -136,6 +137,12 @@ pub struct SolverOptions {
     pub wake_shedding: WakeShedding,
     /// The core with which wake nodes see the segments that convect them. Default [`ConvectionCore::Combined`].
     pub convection_core: ConvectionCore,
+    /// Whether each step first checks that no two lifting surfaces, as posed, intersect (`intersection`), and
+    /// refuses the step with [`UvlmError::Intersection`] if they do. Default [`IntersectionCheck::Error`]: the loads
+    /// of a lattice passing through its partner are not an aerodynamic result. The check runs on every pair of
+    /// surfaces, also in the mirror-symmetric shortcut (both lattices are posed every step), and costs a few box
+    /// tests per pair while the surfaces are apart.
+    pub intersection_check: IntersectionCheck,
 }
 
 impl Default for SolverOptions {
@@ -157,6 +164,7 @@ impl Default for SolverOptions {
             cross_surface_core: CrossSurfaceCore::default(),
             wake_shedding: WakeShedding::default(),
             convection_core: ConvectionCore::default(),
+            intersection_check: IntersectionCheck::default(),
         }
     }
 }
@@ -213,9 +221,11 @@ impl SolverOptions {
 
 /// Wall-clock time of the phases of the last step (s), for benchmarks: wake handling before the solve (crossings,
 /// newest line), influence assembly (wing, body and coupling blocks, right-hand side), the linear solve (LU and
-/// residual check), loads (wings and body) and wake convection (velocities, shedding).
+/// residual check), loads (wings and body) and wake convection (velocities, shedding). `intersection_check_s`, the
+/// surfaces' intersection check (`intersection`), is part of `wake_prepare_s`.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct StepTimings {
+    pub intersection_check_s: f64,
     pub wake_prepare_s: f64,
     pub assembly_s: f64,
     pub solve_s: f64,
@@ -259,6 +269,8 @@ pub struct UvlmSolver {
     body: Option<BodyState>,
     /// Each surface's mirror partner by mesh (`mesh_partners`), `None` unless every surface has one.
     mesh_partner: Option<Vec<usize>>,
+    /// Names of the surfaces in messages (`set_surface_names`); empty: "surface k".
+    surface_names: Vec<String>,
     timings: StepTimings,
 }
 
@@ -320,8 +332,68 @@ impl UvlmSolver {
             record_wake: true,
             wake_snapshot: Vec::new(),
             body,
+            surface_names: Vec::new(),
             timings: StepTimings::default(),
         })
+    }
+
+    /// Name the surfaces in error messages, one non-empty name per surface (e.g. "left wing", "right wing");
+    /// messages then read "left wing (surface 0)". Without names they say "surface k".
+    pub fn set_surface_names(&mut self, names: Vec<String>) -> Result<()> {
+        if names.len() != self.surfaces.len() {
+            return Err(UvlmError::input(
+                "surface_names",
+                format!("{} names", names.len()),
+                format!("one per surface ({})", self.surfaces.len()),
+            ));
+        }
+        if let Some(k) = names.iter().position(|n| n.trim().is_empty()) {
+            return Err(UvlmError::input(
+                format!("surface_names[{k}]"),
+                "an empty name",
+                "a non-empty name",
+            ));
+        }
+        self.surface_names = names;
+        Ok(())
+    }
+
+    /// Surface `k` as messages name it.
+    fn surface_label(&self, k: usize) -> String {
+        match self.surface_names.get(k) {
+            Some(name) => format!("{name} (surface {k})"),
+            None => format!("surface {k}"),
+        }
+    }
+
+    /// The first pair of surfaces (in index order) whose lattices, as placed this step, intersect
+    /// (`intersection::find_intersection`), as the error that refuses the step.
+    fn check_intersections(&self, step: usize, time_s: f64) -> Result<()> {
+        let ns = self.surfaces.len();
+        let posed = (0..ns)
+            .map(|k| {
+                let s = &self.surfaces[k];
+                PosedLattice::new(&self.placed[k].nodes, s.n_chord, s.n_span)
+            })
+            .collect::<Result<Vec<_>>>()?;
+        for k in 0..ns {
+            for l in k + 1..ns {
+                if let Some(hit) = intersection::find_intersection(&posed[k], &posed[l]) {
+                    return Err(UvlmError::Intersection(Box::new(SurfaceIntersection {
+                        first: self.surface_label(k),
+                        second: self.surface_label(l),
+                        step,
+                        time_s,
+                        depth_m: hit.depth_m,
+                        point_g: [hit.point.x, hit.point.y, hit.point.z],
+                        panel_first: hit.panel_first,
+                        panel_second: hit.panel_second,
+                        coplanar: hit.coplanar,
+                    })));
+                }
+            }
+        }
+        Ok(())
     }
 
     /// Forget the wake and the history; the next step is step 0 at time 0.
@@ -588,6 +660,15 @@ impl UvlmSolver {
             *placed = place(surface, motion);
         }
         self.poses = motions.to_vec();
+        // Interpenetrating lattices: refused before anything is solved (every surface is placed, so this also holds
+        // for the mirror-symmetric shortcut, whose partner lattice is the exact mirror image).
+        let t_intersection = if self.options.intersection_check == IntersectionCheck::Error && ns > 1 {
+            let t0 = std::time::Instant::now();
+            self.check_intersections(step, t_now)?;
+            t0.elapsed().as_secs_f64()
+        } else {
+            0.0
+        };
         let first_step = self.prev_poses.is_none();
         if let (Some(b), Some((bm, _))) = (&mut self.body, body) {
             b.place(bm, &self.options.freestream_g, first_step);
@@ -879,6 +960,7 @@ impl UvlmSolver {
         // (7) shed and convect
         self.convect_and_shed(dt, &stage("wake convection"), mirror.as_deref())?;
         self.timings = StepTimings {
+            intersection_check_s: t_intersection,
             wake_prepare_s: t_wake_prepare,
             assembly_s: t_assembly,
             solve_s: t_solve,

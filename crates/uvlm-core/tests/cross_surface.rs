@@ -3,6 +3,7 @@
 mod common;
 use common::*;
 use uvlm_core::geometry::{rot_y, RigidMotion, Vec3};
+use uvlm_core::intersection::IntersectionCheck;
 use uvlm_core::lattice::Spacing;
 use uvlm_core::solver::{CrossSurfaceCore, SolverOptions, UvlmSolver};
 
@@ -41,13 +42,15 @@ fn pair_lift_at(beta: f64, offset: f64, gap: f64, cross: CrossSurfaceCore) -> (f
 }
 
 /// Steady lift (z_G force, N) of two 4 x 1 plates (4 x 8 panels) at poses `a` and `b` in the stream, prescribed
-/// wake 40 chords long, wake core CORE.
+/// wake 40 chords long, wake core CORE. The intersection check is off: these runs study the numerics of lattices
+/// that cross, which the default check refuses (`crossing_plates_are_refused_by_default`).
 fn steady_pair(a: RigidMotion, b: RigidMotion, cross: CrossSurfaceCore) -> (f64, f64) {
     let mesh = rect_plate(4.0, 1.0, 4, 8, Spacing::Uniform);
     let opts = SolverOptions {
         core_radius_m: CORE,
         core_growth: uvlm_core::biot_savart::CoreGrowth::Constant,
         cross_surface_core: cross,
+        intersection_check: IntersectionCheck::Off,
         ..prescribed_options(U)
     };
     let mut s = UvlmSolver::new(vec![mesh.clone(), mesh], opts).unwrap();
@@ -107,6 +110,22 @@ fn loads_are_continuous_where_one_lattice_crosses_the_others_collocation_points(
     assert!(
         (5.0..20.0).contains(&ratio),
         "wake core: change not proportional to the offset: ratio {ratio}"
+    );
+}
+
+/// The crossing pair of the test above is what the default intersection check refuses, at the first step.
+#[test]
+fn crossing_plates_are_refused_by_default() {
+    let mesh = rect_plate(4.0, 1.0, 4, 8, Spacing::Uniform);
+    let x_colloc = mesh.collocation_local()[mesh.n_span].x;
+    let x_line = mesh.ring_nodes_local()[2 * (mesh.n_span + 1)].x;
+    let a = pitched(ALPHA_DEG.to_radians());
+    let b = partner_pose(&a, 20f64.to_radians(), x_line, Vec3::new(x_colloc, 0.0, 0.0));
+    let mut s = UvlmSolver::new(vec![mesh.clone(), mesh], prescribed_options(U)).unwrap();
+    let e = s.step(&[a, b], 1.0, &[Vec3::zeros(); 2]).unwrap_err();
+    assert!(
+        matches!(e, uvlm_core::UvlmError::Intersection(ref i) if i.step == 0),
+        "{e}"
     );
 }
 

@@ -3,6 +3,7 @@
 mod common;
 use common::*;
 use uvlm_core::geometry::{rot_y, RigidMotion, Vec3};
+use uvlm_core::intersection::IntersectionCheck;
 use uvlm_core::lattice::{Planform, Spacing};
 use uvlm_core::loads::LevModel;
 use uvlm_core::solver::{SolverOptions, UvlmSolver};
@@ -249,7 +250,15 @@ fn hawkmoth_hover_free_wake_stays_bounded() {
         .unwrap()
         .mesh(3, 6, Spacing::Uniform, Spacing::HalfCosineTip)
         .unwrap();
-    let mut s = UvlmSolver::new(vec![mesh.clone(), mesh.mirrored()], SolverOptions::default()).unwrap();
+    // The intersection check is off: near the ends of the stroke the root trailing edges (4 mm from the plane of
+    // symmetry, 13.8 mm behind the sweep axis) swing across that plane, up to 0.84 mm deep (step 12), which the
+    // default check refuses. This test is about the free wake staying bounded, and its measured values are those
+    // of this geometry.
+    let opts = SolverOptions {
+        intersection_check: IntersectionCheck::Off,
+        ..SolverOptions::default()
+    };
+    let mut s = UvlmSolver::new(vec![mesh.clone(), mesh.mirrored()], opts).unwrap();
     let f = 26.0;
     let w = 2.0 * std::f64::consts::PI * f;
     let spb = 40;

@@ -9,20 +9,13 @@ Body: ``body="isolated"`` (default) adds the standalone panel solution of the bo
 loads, no interaction with the wings); ``body="coupled"`` solves the body's source–doublet panels together with the
 wings and their wakes in one linear system every step (Rust ``uvlm_core::wing_body``: the wings' influence on the
 body, the wakes' through their velocity, the body's on the wings and in the wake convection, body pressures by
-unsteady Bernoulli); ``body="off"`` leaves the body without aerodynamic loads. ``"coupled"`` needs the wings to start
-outside the body surface: the shipped hawkmoth's hinge lies 0.47 mm under its body surface (radius 4.38 mm at the
-hinge station, hinge 3.91 mm from the axis), so the coupled step refuses it with a GeometryError rather than solve an
-ill-posed system (the wing's potential would jump inside the body). ``root_cutout_m`` (automatic in coupled mode)
-therefore starts the wing lattice further out along the span: for the shipped hawkmoth the hinge is not the worst
-point — near stroke reversal (sweep ~50 deg aft, rotation ~−52 deg) the root trailing edge dips into the abdomen up
-to 12.3 mm from the hinge, so the automatic cut-out is 12.8 mm (0.26 R) and drops 20.1 % of the planform area (the
-beta planform's chord there is already 1.4 c̄). Measured on the tethered hovering hawkmoth (n_chord 3, n_span 8,
-30 steps per wingbeat, 3rd wingbeat): the cut-out lowers the lift from 1.096 to 0.971 weights (body="isolated");
-with the same cut-out, body="coupled" changes the total lift by +0.06 % (wings +0.085 %, body −0.003 mN) — far
-below the few per cent reported by Nguyen, Han & Han 2017 for wings attached to the body (reference not re-checked
-here): the lattice now starts a quarter span out, and only its root trailing edge near stroke reversal passes close
-to the body. The coupled step costs ~1.5x the wing-only step at the default sizes
-(``benchmarks/coupled_bench.py``).
+unsteady Bernoulli); ``body="off"`` leaves the body without aerodynamic loads. ``"coupled"`` needs the wings'
+surfaces outside the body: the lattice starts at the vehicle's root cut-out (:class:`fwmav.vehicle.Planform`), or
+further out where ``root_cutout_m`` asks (automatic in coupled mode, :func:`automatic_root_cutout`, the smallest
+station outboard of which the nominal wingbeat clears the body). The built-in hawkmoth's own cut-out, 13.8 mm,
+already clears its body over the hover wingbeat by 2.9 mm (validation case ``clearance_hawkmoth_hover``), so the
+coupled model flies the same wing as the isolated one. The coupled step costs about 1.5x the wing-only step at the
+default sizes (``benchmarks/coupled_bench.py``).
 
 Time stepping: the loop calls :meth:`UVLMModel.step` once per step at t_n with ``dt = t_n − t_{n−1}``; the Rust
 solver computes the loads at t_n and then sheds and convects the wake over ``dt`` to the next step. With the fixed
@@ -54,6 +47,7 @@ WING_CROSSINGS = ("put-back", "pass-through")
 CROSS_SURFACE_CORES = ("wake", "guard")
 WAKE_SHEDDINGS = ("every-step", "panel-spacing")
 CONVECTION_CORES = ("segment", "combined")
+INTERSECTION_CHECKS = ("error", "off")
 SPAN_SPACINGS = ("cosine", "half-cosine-tip", "uniform")
 
 
@@ -238,6 +232,16 @@ class UVLMModel(AeroModel):
       54.3 mW, hover 23.37 Hz, 56.2 mW; with ``"guard"`` it still stops in its line search). 0.20 is the smallest of
       the tested values with bounded hover and a step error of a few per cent; the sensitivity is a modelling
       uncertainty of this order, not a discretisation error.
+    - ``intersection_check``: ``"error"`` (default) or ``"off"`` (Rust ``uvlm_core::intersection``). With
+      ``"error"`` every step first checks that the two wing lattices, as posed, do not pass through each other, and
+      a step where they do raises :class:`fwmav.errors.GeometryError` naming both wings, the step and the
+      penetration depth (how far inside both wings the line where they cross reaches, mm), which ``fwmav simulate``
+      prints as its one-line error. The loads of lattices that interpenetrate (e.g. a sweep bias that swings the
+      root trailing edges across the plane of symmetry) are not the vehicle's, whether they look plausible or not:
+      tethered at a 25 deg aft bias (lattices 5.8 mm across the plane, defaults, 40 steps) the wingbeat peaks at 1.7
+      weights in hover and 4.7 at 3 m/s, while :meth:`_wing_overlap` reports single-step forces of 4e4 m g at the
+      3 m/s cruise trim. The check costs a few box tests per step while the wings are apart. ``"off"`` solves such
+      steps anyway (for studies of the lattice itself).
     - ``core``: ``"vatistas2"`` (default), ``"scully"`` or ``"rankine"``.
     - ``lev``: ``"off"`` (plain potential-flow UVLM) or ``"polhamus"`` (leading-edge suction analogy). Effect on the
       tethered hovering hawkmoth (``lev_effect_hover``, 40 steps per wingbeat, wingbeats 2–5, current defaults):
@@ -279,6 +283,7 @@ class UVLMModel(AeroModel):
         wake_shedding: str = "every-step",
         convection_core: str = "combined",
         span_spacing: str = "cosine",
+        intersection_check: str = "error",
     ) -> None:
         n_chord, n_span = as_int("n_chord", n_chord), as_int("n_span", n_span)
         wake_wingbeats = as_float("wake_wingbeats", wake_wingbeats)
@@ -299,6 +304,7 @@ class UVLMModel(AeroModel):
             ("wake_shedding", wake_shedding),
             ("convection_core", convection_core),
             ("span_spacing", span_spacing),
+            ("intersection_check", intersection_check),
         ):
             if not isinstance(text, str):
                 raise invalid(field, text, "a name (text)")
@@ -314,6 +320,8 @@ class UVLMModel(AeroModel):
             raise invalid("convection_core", convection_core, f"one of {', '.join(CONVECTION_CORES)}")
         if span_spacing not in SPAN_SPACINGS:
             raise invalid("span_spacing", span_spacing, f"one of {', '.join(SPAN_SPACINGS)}")
+        if intersection_check not in INTERSECTION_CHECKS:
+            raise invalid("intersection_check", intersection_check, f"one of {', '.join(INTERSECTION_CHECKS)}")
         if root_cutout_m is not None:
             try:
                 root_cutout_m = as_float("root_cutout_m", root_cutout_m)
@@ -344,6 +352,7 @@ class UVLMModel(AeroModel):
             wake_shedding=wake_shedding,
             convection_core=convection_core,
             span_spacing=span_spacing,
+            intersection_check=intersection_check,
         )
         self.root_cutout = None
         self.root_cutout_area_fraction = None
@@ -361,6 +370,7 @@ class UVLMModel(AeroModel):
         cut = o["root_cutout_m"]
         if cut is None:
             cut = automatic_root_cutout(vehicle) if o["body"] == "coupled" else 0.0
+        cut = max(float(cut), pf.root_cutout)  # the vehicle's own wing starts there
         if cut >= pf.span:
             raise invalid("root_cutout_m", cut, f"a radial station in m below the wing length {pf.span!r}")
         y, x_le, x_te = _cut_edges(pf, cut)
@@ -416,6 +426,8 @@ class UVLMModel(AeroModel):
             cross_surface_core=o["cross_surface_core"],
             wake_shedding=o["wake_shedding"],
             convection_core=o["convection_core"],
+            intersection_check=o["intersection_check"],
+            surface_names=[f"{s} wing" for s in SIDES] if len(meshes) == len(SIDES) else None,
         )
 
     def step(self, t: float, dt: float, body: BodyMotion, wings: dict[str, WingMotion]) -> AeroLoads:
@@ -491,38 +503,19 @@ ASSUMED: keeps the first lattice row off the body surface by about a tenth of th
 sampling of the wingbeat and of the planform in :func:`automatic_root_cutout` (both far finer than it)."""
 
 
-def automatic_root_cutout(vehicle: Any, *, n_phase: int = 180, n_radial: int = 801, n_chord: int = 11) -> float:
-    """The smallest radial station r_c (m) such that every planform point of the left wing at ``y_w >= r_c`` stays
-    outside the body over one wingbeat of the vehicle's nominal kinematics (no control inputs), plus
-    ``ROOT_CUTOUT_CLEARANCE_SPAN_FRACTION`` of the span; 0 when no planform point enters the body.
+def automatic_root_cutout(vehicle: Any) -> float:
+    """The smallest radial station r_c (m) outboard of which the wing's surface clears the body by
+    ``ROOT_CUTOUT_CLEARANCE_SPAN_FRACTION`` of the span over one wingbeat of the vehicle's nominal kinematics (no
+    control inputs): :func:`fwmav.clearance.root_cutout_for` of the full outline; 0 when the whole outline clears.
+    The body panels are inscribed in the profile that the clearance measures against, so the test is conservative
+    for the coupled step's own inside check. Control inputs that move the wing further into the body (e.g. a sweep
+    bias toward the tail) can still make the coupled step refuse a pose: pass a larger ``root_cutout_m`` then."""
+    from dataclasses import replace
 
-    Geometry in b: a planform point (x_w, y_w, 0) is at ``hinge_b + R_b_w (x_w, y_w, 0)`` (frames.R_b_w); it is
-    inside the body when its distance from the body axis (parallel to x_b at z_b = ``axis_z``) is below the profile
-    radius at its x_b. The body panels are inscribed in that profile, so the test is conservative for the coupled
-    step's own inside check. The right wing mirrors the left (same cut-out). Scanned on ``n_phase`` phases, a
-    ``n_radial`` grid in y_w and ``n_chord`` chord fractions from the leading to the trailing edge. Control inputs
-    that move the wing further into the body (e.g. a sweep bias toward the tail) can still make the coupled step
-    refuse a pose: pass a larger ``root_cutout_m`` then."""
-    from fwmav.frames import R_b_w
+    from fwmav.clearance import root_cutout_for
 
-    pf, b, k = vehicle.planform, vehicle.body, vehicle.kinematics
-    psi = np.linspace(0.0, 2.0 * np.pi, n_phase, endpoint=False)
-    zero = np.zeros_like(psi)
-    angles = np.stack([k.sweep.value(psi) + zero, k.elevation.value(psi) + zero, k.rotation.value(psi) + zero], -1)
-    R = np.stack([R_b_w(vehicle.stroke_plane_angle, a, "left") for a in angles])
-    y = np.linspace(0.0, pf.span, n_radial)
-    le, te = pf.edges_at(y)
-    s = np.linspace(0.0, 1.0, n_chord)
-    x = le[:, None] + (te - le)[:, None] * s[None, :]
-    pts_w = np.stack([x, np.repeat(y[:, None], n_chord, axis=1), np.zeros_like(x)], axis=-1)
-    pts_b = vehicle.r_hinge_b + np.einsum("tij,rcj->trci", R, pts_w)
-    dist = np.hypot(pts_b[..., 1], pts_b[..., 2] - b.axis_z)
-    radius = np.interp(pts_b[..., 0], b.profile_x[::-1], b.profile_radius[::-1], left=0.0, right=0.0)
-    inside_rows = np.flatnonzero(np.any(dist < radius, axis=(0, 2)))
-    if inside_rows.size == 0:
-        return 0.0
-    last = min(int(inside_rows[-1]) + 1, n_radial - 1)  # the first grid station past the last one inside
-    return float(y[last] + ROOT_CUTOUT_CLEARANCE_SPAN_FRACTION * pf.span)
+    full = vehicle.with_(planform=replace(vehicle.planform, root_cutout=0.0))
+    return root_cutout_for(full, ROOT_CUTOUT_CLEARANCE_SPAN_FRACTION * vehicle.planform.span)
 
 
 def _cut_edges(pf: Any, cut: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

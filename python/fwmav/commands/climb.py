@@ -73,7 +73,9 @@ def run(args: argparse.Namespace) -> int:
         from fwmav.errors import SolverError
 
         raise SolverError(f"the hover trim did not converge: {hover.failure}")
-    pid, hover_point, _ = hover_control(hover, steps_per_wingbeat=settings.steps_per_wingbeat)
+    pid, hover_point, _ = hover_control(
+        hover, steps_per_wingbeat=settings.steps_per_wingbeat, pitch_input=settings.pitch_input
+    )
     say("paper Eq. 10 at hover: " + pid.report())
     if args.law == "lqi":
         gains = gain_schedule(

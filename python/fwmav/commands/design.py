@@ -15,8 +15,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="the whole pipeline: hover and cruise trims, EPA grid, designed climb, table, figures, summary.json",
         description=(
             "Hover trim, 3 m/s cruise trim, pitch gains, the EPA grid (df 1:7:1 Hz x theta_cmd 0:theta_hover:0.2 "
-            "rad unless overridden; resumable), the constraints of paper Eqs. 13-15, the designed point and its "
-            "trajectory. Writes to DIR: summary.json (hover, cruise, points, designed, mass_kg, ...), "
+            "rad unless overridden; resumable), the constraints of paper Eqs. 13-15 (Eq. 15 compares free flights: "
+            "the climbs and the cruise's periodic free-flight trim) and the wing clearance over every climb's "
+            "recorded flight, the designed point and its trajectory. Writes to DIR: summary.json (hover, cruise, "
+            "points, designed, mass_kg, ...), "
             "summary.txt, epa_map.png, designed_trajectory.png, hover_trim.json/.png, cruise_trim.json, "
             "designed/ and the grid store (results.sqlite, histories/)."
         ),
@@ -26,6 +28,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--theta-cmd", default=None, metavar="RANGE", help="pitch commands (default 0:theta_hover:0.2rad)")
     add_climb_arguments(p, per_climb=True)
     add_power_limit_argument(p)
+    p.add_argument(
+        "--clearance-margin-mm",
+        type=float,
+        default=None,
+        metavar="MM",
+        help="wing-wing and wing-body clearance every feasible climb keeps over its recorded flight, mm (default "
+        "0.5, fwmav.clearance.DEFAULT_MARGIN_M); applied to the stored clearances, so changing it recomputes nothing",
+    )
     p.add_argument("--json", action="store_true", help="print summary.json")
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
     add_runner_arguments(p)
@@ -34,13 +44,20 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     import json
+    import math
 
+    from fwmav.clearance import DEFAULT_MARGIN_M
     from fwmav.commands._climb_options import power_limit_factor
     from fwmav.commands.grid import settings_from_args
-    from fwmav.design import run_design
+    from fwmav.design import check_clearance_margin, run_design
+    from fwmav.errors import invalid
     from fwmav.sweep import ANGLE_UNITS, FREQUENCY_UNITS, parse_range, runner_kwargs
     from fwmav.vehicle import hawkmoth, load_vehicle
 
+    mm = args.clearance_margin_mm
+    if mm is not None and not (math.isfinite(mm) and mm >= 0):
+        raise invalid("--clearance-margin-mm", mm, "a clearance in mm >= 0 (default 0.5)")
+    margin = check_clearance_margin(DEFAULT_MARGIN_M if mm is None else mm * 1e-3)
     df = None if args.df is None else parse_range(args.df, "--df", FREQUENCY_UNITS)
     theta = None if args.theta_cmd is None else parse_range(args.theta_cmd, "--theta-cmd", ANGLE_UNITS)
     vehicle = load_vehicle(args.vehicle) if args.vehicle else hawkmoth()
@@ -59,6 +76,7 @@ def run(args: argparse.Namespace) -> int:
         law=args.law,
         log=say,
         power_limit_factor=power_limit_factor(args),
+        clearance_margin_m=margin,
         **runner_kwargs(args),
     )
     if args.json:

@@ -56,11 +56,13 @@ def run(args: argparse.Namespace) -> int:
         CRUISE_SPEED,
         check_grid,
         choose_design,
+        cruise_trim,
         default_theta_range,
         evaluate_constraints,
         grid_table,
         hover_control,
         plot_epa_map,
+        power_basis,
         run_grid,
         trend_check,
     )
@@ -86,19 +88,16 @@ def run(args: argparse.Namespace) -> int:
     if theta is None:
         theta = default_theta_range(hover.body_pitch_rad)
     check_grid(df, theta, hover.frequency_hz)
-    cruise = trim(
-        vehicle,
-        CRUISE_SPEED,
-        model=args.model,
-        seed=hover,
-        settings=TrimSettings(steps_per_wingbeat=settings.steps_per_wingbeat, periodic="none", model_options=options),
-    )
+    cruise = cruise_trim(vehicle, hover, args.model, ts, log=say)
+    basis = power_basis(cruise.stage, cruise.speed_m_s)
     say(
-        f"hover: f = {hover.frequency_hz:.3f} Hz, pitch {hover.body_pitch_deg:.2f} deg; cruise {CRUISE_SPEED:g} m/s: "
-        f"P_cruise = {cruise.power_w * 1e3:.2f} mW"
+        f"hover: f = {hover.frequency_hz:.3f} Hz, pitch {hover.body_pitch_deg:.2f} deg; cruise {CRUISE_SPEED:g} m/s "
+        f"({cruise.stage} stage): P_cruise = {cruise.power_w * 1e3:.2f} mW; Eq. 15 compares {basis}"
         + ("" if cruise.converged else f" (NOT converged: {cruise.failure})")
     )
-    pid, hover_point, _ = hover_control(hover, steps_per_wingbeat=settings.steps_per_wingbeat)
+    pid, hover_point, _ = hover_control(
+        hover, steps_per_wingbeat=settings.steps_per_wingbeat, pitch_input=settings.pitch_input
+    )
     say("paper Eq. 10 at hover: " + pid.report())
     say(hover_point.gains.report())
     sweep = run_grid(
@@ -113,9 +112,16 @@ def run(args: argparse.Namespace) -> int:
         **runner_kwargs(args),
     )
     points = evaluate_constraints(
-        sweep.rows, hover.body_pitch_rad, cruise.power_w, vehicle.weight, settings.phi0_limit, settings.pitch_tol, k
+        sweep.rows,
+        hover.body_pitch_rad,
+        cruise.power_w,
+        vehicle.weight,
+        settings.phi0_limit,
+        settings.pitch_tol,
+        k,
+        basis=basis,
     )
-    designed, rule = choose_design(points, k)
+    designed, rule = choose_design(points, k, basis)
     out = Path(args.out)
     if not args.no_plots:
         plot_epa_map(points, out / "epa_map.png", designed)
@@ -125,6 +131,8 @@ def run(args: argparse.Namespace) -> int:
         "designed_rule": rule,
         "trends": trend_check(points),
         "cruise_power_w": cruise.power_w,
+        "cruise_stage": cruise.stage,
+        "power_basis": basis,
         "power_limit_factor": k,
         "power_limit_w": k * cruise.power_w,
         "mass_kg": vehicle.total_mass,

@@ -1,9 +1,10 @@
-"""Validation of the pitch control, the climb and the EPA design (issue 6).
+"""Validation of the pitch control, the climb and the EPA design.
 
 Cases: ``control_*`` (the controller holds a commanded pitch in the nonlinear simulation; the identified wingbeat
 map against the linear model of :mod:`fwmav.stability`), ``climb_*`` (the physical floors EPA ≥ m g and
 momentum theory, the simulated steady climb against the independently trimmed climb, the θ_cmd = 0 failure),
-``epa_*`` (the paper's trends on a small grid).
+``epa_*`` (the paper's trends on a small grid), ``design_feasible`` (the design on a small grid: every feasible
+point's wings keep the clearance margin over its recorded flight, and a point is designed).
 
 The quick versions fly 16 steps per wingbeat (the design default), the full ones 24; the climbs are shared between
 cases (computed once per process and mode).
@@ -189,14 +190,15 @@ def climb_trim_consistency(quick: bool) -> list[CaseResult]:
 
     r = _climb(quick, DF, THETA)
     _need(r)
-    ct = climb_trim(_hover(quick), DF, THETA, steps_per_wingbeat=_steps(quick))
+    ct = climb_trim(_hover(quick), DF, THETA, steps_per_wingbeat=_steps(quick), wingbeats=2)
     if not ct.converged:
         raise AssertionError(f"the climb trim did not converge (residual {ct.residual:.2e})")
     why = (
         "the free-flight climb trim solves for a periodic wingbeat directly, the simulation reaches the steady climb "
-        "through the controller (converged there to 1 %); the trim's one-wingbeat runs carry the start-up step of "
-        "simulate (no load history, gravity-only body acceleration), which biases its climb rate by about 4 % "
-        "(3-wingbeat residuals agree with the simulation to 0.5 %), hence 6 %"
+        "through the controller (converged there to 1 %); the trim's residual is taken over the second wingbeat of "
+        "its runs, after the start-up step of simulate (no load history, gravity-only body acceleration) has "
+        "settled: over the first alone it biases the climb rate by 12 % (16 steps, df 4 Hz, theta 0.2 rad, held by "
+        "the incidence asymmetry), over the second and third the trims agree to 0.02 %"
     )
     return [
         CaseResult("climb_trim_consistency", "climb rate (m/s)", ct.w_m_s, r.climb_rate_m_s, 0.06, "relative", why),
@@ -207,47 +209,190 @@ def climb_trim_consistency(quick: bool) -> list[CaseResult]:
     ]
 
 
-@case("climb_theta0_failure", "theta_cmd = 0 is detected as a failure from the simulation (paper §4)")
+@case(
+    "climb_theta0_failure",
+    "theta_cmd = 0 held by the sweep bias alone (the paper's Eq. 10) is detected as a failure, never flown colliding",
+)
 def climb_theta0_failure(quick: bool) -> list[CaseResult]:
-    r = _climb(quick, DF, 0.0)
-    failed = r.failure in ("diverged", "no_control_authority")
+    from fwmav.climb import ClimbSettings, climb
+
+    s = ClimbSettings(steps_per_wingbeat=_steps(quick), pitch_input="sweep_bias")
+    r = climb(_hover(quick), DF, 0.0, settings=s)
+    failed = r.failure in ("diverged", "no_control_authority", "wings_collide")
+    flown_clear = r.clearance is None or r.clearance.clears(s.clearance_margin_m)
     return [
         CaseResult(
             "climb_theta0_failure",
-            "theta_cmd = 0 fails (1) or not (0)",
+            "theta_cmd = 0 by the sweep bias fails (1) or not (0)",
             1.0,
             float(failed),
             0.0,
             "absolute",
-            f"the paper excludes theta_cmd = 0 for lack of control authority; here: {r.failure}: {r.reason}",
-        )
+            f"the paper excludes theta_cmd = 0 for lack of sweep-bias authority; here: {r.failure}: {r.reason}",
+        ),
+        CaseResult(
+            "climb_theta0_failure",
+            "what was flown keeps the clearance (1) or not (0)",
+            1.0,
+            float(flown_clear),
+            0.0,
+            "absolute",
+            "the sweep bias saturates at its clearance window, so a failed climb is not flown through the other wing",
+        ),
     ]
 
 
-@case("epa_trends", "lower pitch command and higher frequency give lower EPA (paper §4)")
-def epa_trends(quick: bool) -> list[CaseResult]:
-    base = _climb(quick, DF, THETA)
-    low_f = _climb(quick, 2.0, THETA)
-    high_th = _climb(quick, DF, 0.4)
-    for r in (base, low_f, high_th):
+@case("epa_trend_frequency", "a higher flapping frequency gives a lower EPA (paper §4)")
+def epa_trend_frequency(quick: bool) -> list[CaseResult]:
+    base, low_f = _climb(quick, DF, THETA), _climb(quick, 2.0, THETA)
+    for r in (base, low_f):
         _need(r)
     return [
         CaseResult(
-            "epa_trends",
+            "epa_trend_frequency",
             "EPA(df 4 Hz) against EPA(df 2 Hz) at theta 0.2 rad (J/m)",
             low_f.epa_j_per_m,
             base.epa_j_per_m,
             0.0,
             "upper_bound",
             "a higher frequency climbs more cheaply",
-        ),
+        )
+    ]
+
+
+@case("epa_trend_pitch", "a lower pitch command gives a lower EPA (paper §4)")
+def epa_trend_pitch(quick: bool) -> list[CaseResult]:
+    base, high_th = _climb(quick, DF, THETA), _climb(quick, DF, 0.4)
+    for r in (base, high_th):
+        _need(r)
+    return [
         CaseResult(
-            "epa_trends",
+            "epa_trend_pitch",
             "EPA(theta 0.2 rad) against EPA(theta 0.4 rad) at df 4 Hz (J/m)",
             high_th.epa_j_per_m,
             base.epa_j_per_m,
             0.0,
             "upper_bound",
-            "a lower pitch (more forward speed, more inflow) climbs more cheaply",
+            "a lower pitch (more forward speed, more inflow) climbs more cheaply, in the paper's model",
+        )
+    ]
+
+
+#: the design the ``design_feasible`` case runs (Δf Hz, θ_cmd rad): quick, the report's quick grid (the paper's
+#: Δf = 4 Hz and 1 Hz at the grid's lowest non-zero pitch command); full, both pitch commands of the paper's range
+#: below the hover pitch at four frequencies
+DESIGN_GRID = {True: ((1.0, 4.0), (0.2,)), False: ((1.0, 2.0, 4.0, 6.0), (0.2, 0.4))}
+#: Eq. 15's factor of that design: the paper's
+DESIGN_POWER_LIMIT_FACTOR = 2.0
+
+
+@lru_cache(maxsize=2)
+def _design(quick: bool) -> tuple[Any, Any]:
+    """The design on :data:`DESIGN_GRID` (written to a temporary folder, removed after) and its climb settings."""
+    import shutil
+    import tempfile
+
+    import numpy as np
+
+    from fwmav.climb import ClimbSettings
+    from fwmav.design import run_design
+
+    s = ClimbSettings(steps_per_wingbeat=_steps(quick))
+    df, th = DESIGN_GRID[quick]
+    folder = tempfile.mkdtemp(prefix="fwmav-design-feasible-")
+    try:
+        res = run_design(
+            folder,
+            df_values=np.array(df),
+            theta_values=np.array(th),
+            settings=s,
+            workers=min(2, len(df) * len(th)),
+            progress=False,
+            plots=False,
+            power_limit_factor=DESIGN_POWER_LIMIT_FACTOR,
+        )
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+    return res, s
+
+
+@case(
+    "design_feasible",
+    "every point the design calls feasible keeps the wing clearance over its recorded flight; a point is designed",
+)
+def design_feasible(quick: bool) -> list[CaseResult]:
+    """Each feasible point's climb is flown again with its full History and checked with
+    :func:`fwmav.clearance.history_clearance` (the recorded wing angles and phases, not the command), independently
+    of the clearance the grid stored; the designed point's climb is the one the design re-simulated."""
+    from fwmav.clearance import history_clearance
+    from fwmav.climb import climb, gain_schedule
+    from fwmav.design import clearance_from_record, hover_control
+
+    res, s = _design(quick)
+    hv = res.hover
+    margin = float(res.clearance_margin_m)
+    df, th = DESIGN_GRID[quick]
+    grid = f"df {', '.join(f'{v:g}' for v in df)} Hz x theta_cmd {', '.join(f'{v:g}' for v in th)} rad"
+    feasible = [p for p in res.points if p.feasible]
+    d = res.designed
+    out = [
+        CaseResult(
+            "design_feasible",
+            "a designed point exists (1) or not (0)",
+            1.0,
+            float(d is not None),
+            0.0,
+            "absolute",
+            f"quasi-steady design on {grid}, {s.steps_per_wingbeat} steps per wingbeat, Eq. 15 factor "
+            f"{DESIGN_POWER_LIMIT_FACTOR:g} ({res.power_basis}); {len(feasible)} of {len(res.points)} points "
+            f"feasible; rule: {res.rule}",
+        )
+    ]
+    hover_point = hover_control(hv, steps_per_wingbeat=s.steps_per_wingbeat)[1] if feasible else None
+    worst, where, record_error = math.inf, "no feasible point", 0.0
+    for p in feasible:
+        if d is not None and (p.df_hz, p.theta_cmd_rad) == (d.df_hz, d.theta_cmd_rad) and res.designed_climb:
+            history = res.designed_climb.history
+        else:
+            g = gain_schedule(
+                hv,
+                p.df_hz,
+                p.theta_cmd_rad,
+                sigmas=s.schedule_points,
+                steps_per_wingbeat=s.steps_per_wingbeat,
+                hover_point=hover_point,
+            )
+            history = climb(hv, p.df_hz, p.theta_cmd_rad, gains=g, settings=s, keep_history=True).history
+        if history is None:
+            raise AssertionError(f"the feasible climb df {p.df_hz:g} Hz, theta {p.theta_cmd_rad:g} rad kept no history")
+        c = history_clearance(hv.vehicle, history)
+        if p.clearance is not None:
+            stored = clearance_from_record(p.clearance)
+            record_error = max(record_error, abs(c.minimum_m - stored.minimum_m) * 1e3)
+        else:
+            record_error = math.inf
+        if c.minimum_m < worst:
+            worst = c.minimum_m
+            where = f"df {p.df_hz:g} Hz, theta {p.theta_cmd_rad:g} rad: {c.describe()}"
+    out += [
+        CaseResult(
+            "design_feasible",
+            "smallest wing clearance over the recorded flights of the feasible points (mm)",
+            margin * 1e3,
+            worst * 1e3 if feasible else math.nan,
+            0.0,
+            "lower_bound",
+            f"the design's margin (fwmav.clearance.DEFAULT_MARGIN_M unless set); over {len(feasible)} re-flown "
+            f"climbs, every recorded time step, both gaps; closest: {where}",
+        ),
+        CaseResult(
+            "design_feasible",
+            "largest difference between the re-flown and the grid's stored clearance (mm)",
+            0.0,
+            record_error if feasible else math.nan,
+            1e-6,
+            "absolute",
+            "the grid's record is its climb's recorded flight (the runs are deterministic: equal to round-off)",
         ),
     ]
+    return out

@@ -291,3 +291,97 @@ def stability_linear_vs_nonlinear(quick: bool) -> list[CaseResult]:
             "relative",
         ),
     ]
+
+
+#: speeds of the forward-gait family (m/s), the issue's 0-3 m/s in steps of 0.75
+GAIT_SPEEDS = (0.0, 0.75, 1.5, 2.25, 3.0)
+
+
+def gait_family(model: str, quick: bool) -> list:
+    """The least-change trim family at :data:`GAIT_SPEEDS` with ``model`` (continuation from hover; the UVLM family
+    is seeded by the quasi-steady hover trim). Quick: the UVLM on a 4 x 8 lattice per wing."""
+    from fwmav.trim import TrimSettings, trim
+
+    if model == "quasi-steady":
+        settings = TrimSettings(steps_per_wingbeat=24 if quick else 40)
+        seed: object = "cold"
+    else:
+        opts = {"n_chord": 4, "n_span": 8} if quick else {}
+        settings = TrimSettings(steps_per_wingbeat=30, model_options=opts)
+        seed = trim(speed=0.0, settings=TrimSettings(steps_per_wingbeat=24))
+    out = []
+    for U in GAIT_SPEEDS:
+        r = trim(speed=U, model=model, seed=seed, settings=settings)
+        out.append(r)
+        if r.converged:
+            seed = r
+    return out
+
+
+def gait_table(families: dict[str, list]) -> str:
+    """The families side by side: per speed and model, frequency, body pitch, stroke-plane angle, incidence
+    asymmetry, power and the smaller clearance."""
+    from fwmav.clearance import wingbeat_clearance
+
+    lines = ["speed  model         f[Hz]  pitch[deg]  beta[deg]  delta[deg]  P[mW]  clearance[mm]"]
+    for k, U in enumerate(GAIT_SPEEDS):
+        for model, fam in families.items():
+            r = fam[k]
+            p = r.summary()["parameters"]
+            c = wingbeat_clearance(r.vehicle).minimum_m * 1e3
+            lines.append(
+                f"{U:5.2f}  {model:12s} {p['frequency_hz']:6.2f}  {p['body_pitch_deg']:10.2f}  "
+                f"{p['stroke_plane_angle_deg']:9.2f}  {p['incidence_asymmetry_deg']:10.2f}  "
+                f"{r.power_w * 1e3:5.1f}  {c:13.2f}" + ("" if r.converged else "  NOT converged")
+            )
+    return "\n".join(lines)
+
+
+@case(
+    "trim_forward_gait",
+    "the forward-flight gait 0-3 m/s at both fidelities: nose-up, body angle falling with speed, wings clear",
+)
+def trim_forward_gait(quick: bool) -> list[CaseResult]:
+    from fwmav.clearance import DEFAULT_MARGIN_M, wingbeat_clearance
+
+    fams = {m: gait_family(m, quick) for m in ("quasi-steady", "uvlm")}
+    table = gait_table(fams)
+    name = "trim_forward_gait"
+    out = []
+    for model, fam in fams.items():
+        pitch = np.degrees([r.body_pitch_rad for r in fam])
+        out += [
+            CaseResult(
+                name, f"{model}: all converged", 1.0, float(all(r.converged for r in fam)), 0.0, "absolute", table
+            ),
+            CaseResult(
+                name,
+                f"{model}: smallest body pitch (deg)",
+                0.0,
+                float(np.min(pitch)),
+                0.0,
+                "lower_bound",
+                "nose-up at every speed: hawkmoths fly with the body angle falling from about 40 deg in hover toward "
+                "15 deg at 5 m/s (Willmott & Ellington 1997, J. Exp. Biol. 200:2705)",
+            ),
+            CaseResult(
+                name,
+                f"{model}: largest body-pitch increase between speeds (deg)",
+                0.0,
+                float(np.max(np.diff(pitch))),
+                0.0,
+                "upper_bound",
+                "falling monotonically: "
+                + ", ".join(f"{s:g} m/s {p:.2f}" for s, p in zip(GAIT_SPEEDS, pitch, strict=True)),
+            ),
+            CaseResult(
+                name,
+                f"{model}: smallest clearance over the family (mm)",
+                DEFAULT_MARGIN_M * 1e3,
+                min(wingbeat_clearance(r.vehicle).minimum_m for r in fam) * 1e3,
+                0.0,
+                "lower_bound",
+                "wing-wing and wing-body over every trim's wingbeat, at least the default margin",
+            ),
+        ]
+    return out

@@ -1,0 +1,434 @@
+"""Wing clearance: how close the two wings come to each other and to the body over a wingbeat.
+
+A flown gait must keep its wings apart and out of the body. Both measures are signed lengths (m), positive when
+the surfaces are apart, negative by the depth of the overlap:
+
+- **wing-wing**: the gap across the body's mid-sagittal plane, ``min y_b(left wing) - max y_b(right wing)`` at the
+  same instant. For mirror-symmetric kinematics this *is* the minimum distance between the two wings (the closest
+  pair is a point and its mirror image, ``2 min y_b``); with left-right differences (roll control) it is a lower
+  bound of that distance, so a positive gap always means the wings are apart. A flat wing's y_b is linear over its
+  planform, so the planform outline (leading and trailing edge at every station, root and tip) holds the extreme.
+- **wing-body**: the radial gap of the wing's points to the axisymmetric body, ``sqrt(y_b² + (z_b - axis_z)²) -
+  r(x_b)`` (exact for a cylinder; for the slender hawkmoth body the profile slope is below 0.4, so it is within 8 %
+  of the normal distance), over the planform's outline and an interior grid.
+
+Both measure the wing's surface, from its root cut-out to the tip (:class:`fwmav.vehicle.Planform`); the root spar
+inboard of the cut-out, which articulates with the body at the hinge, is not checked. A rigid wing whose surface
+starts at the hinge on the body surface touches the body there by construction, so such a vehicle needs a cut-out:
+:func:`root_cutout_for` gives the smallest one that clears its nominal wingbeat.
+
+Both are evaluated on a uniform grid of wingbeat phases and the extreme is refined by a parabola through the
+smallest sample and its neighbours (the gap is smooth in time). Frames and conventions: :mod:`fwmav.frames`; joint
+angles ``[sweep, elevation, rotation]`` per wing as in :meth:`fwmav.kinematics.FlappingSchedule.joint_arrays`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from fwmav.errors import SolverError, invalid
+from fwmav.frames import MIRROR_Y, R_b_w_stack
+from fwmav.kinematics import TWO_PI, FlappingSchedule, KinematicInputs
+
+#: phases per wingbeat of the coarse scan of :func:`wingbeat_clearance`, and of the local scan about each gap's
+#: smallest sample (one coarse step either side), refined by a parabola. With 64 and 9 the built-in hawkmoth's
+#: gaps are within 1e-3 mm of a 4096-phase scan, with and without control inputs (validation case
+#: ``clearance_hawkmoth_hover``)
+DEFAULT_PHASES = 64
+LOCAL_PHASES = 9
+#: planform stations along the span (cosine-spaced, denser at root and tip) and chordwise points of the interior grid
+SPAN_STATIONS = 24
+CHORD_POINTS = 5
+#: default clearance margin a flown gait must keep (m): the trim, the controllers' saturation and the design's
+#: feasibility all use it. 0.5 mm is about a tenth of the hawkmoth's body radius, ASSUMED: above the sampling and
+#: refinement error of the check (1e-3 mm) and the thickness of a membrane wing (about 0.1 mm, Combes & Daniel
+#: 2003, J. Exp. Biol. 206:2979), small against the 10-20 mm excursions of the trailing edge
+DEFAULT_MARGIN_M = 0.5e-3
+
+
+class ClearanceError(SolverError):
+    """Kinematics whose wings would hit each other or the body (the message names the gap, the phase and the
+    margin)."""
+
+
+@dataclass(frozen=True)
+class Contact:
+    """Where a clearance is smallest: the gap (m, negative when the surfaces overlap), the wingbeat phase (fraction
+    of the wingbeat in [0, 1)), and the wing point (span fraction r/R, chord fraction 0 at the leading edge and 1 at
+    the trailing edge) and side that reach it."""
+
+    gap_m: float
+    phase: float
+    span_fraction: float
+    chord_fraction: float
+    side: str
+
+    def describe(self) -> str:
+        return (
+            f"{self.gap_m * 1e3:+.2f} mm at phase {self.phase:.3f} ({self.side} wing, r/R {self.span_fraction:.2f}, "
+            f"chord {self.chord_fraction:.2f} from the leading edge)"
+        )
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "gap_mm": self.gap_m * 1e3,
+            "phase": self.phase,
+            "span_fraction": self.span_fraction,
+            "chord_fraction": self.chord_fraction,
+            "side": self.side,
+        }
+
+
+@dataclass(frozen=True)
+class Clearance:
+    """The wing-wing and wing-body clearances of a motion (:func:`joint_clearance`)."""
+
+    wing_wing: Contact
+    wing_body: Contact
+
+    @property
+    def minimum_m(self) -> float:
+        """The smaller of the two gaps (m)."""
+        return min(self.wing_wing.gap_m, self.wing_body.gap_m)
+
+    def clears(self, margin_m: float = DEFAULT_MARGIN_M) -> bool:
+        """Both gaps at least ``margin_m`` (m)."""
+        return self.minimum_m >= margin_m
+
+    def reason(self, margin_m: float = DEFAULT_MARGIN_M) -> str:
+        """Why the motion does not clear ``margin_m`` ('' when it does): ``wings collide (clearance -x mm at phase
+        y)`` or ``wing hits the body (...)`` when the surfaces overlap, ``wings closer than the margin (...)`` or
+        ``wing closer to the body than the margin (...)`` when they are apart by less than the margin."""
+        parts = []
+        for c, hit, near in (
+            (self.wing_wing, "wings collide", "wings closer than the margin"),
+            (self.wing_body, "wing hits the body", "wing closer to the body than the margin"),
+        ):
+            if c.gap_m < margin_m:
+                what = hit if c.gap_m < 0 else near
+                parts.append(f"{what} (clearance {c.gap_m * 1e3:+.2f} mm at phase {c.phase:.2f})")
+        if parts and margin_m > 0:
+            parts[-1] += f", margin {margin_m * 1e3:.2f} mm"
+        return "; ".join(parts)
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"wing_wing": self.wing_wing.as_dict(), "wing_body": self.wing_body.as_dict()}
+
+    def describe(self) -> str:
+        return f"wing-wing {self.wing_wing.describe()}; wing-body {self.wing_body.describe()}"
+
+
+@dataclass(frozen=True)
+class _PlanformPoints:
+    points_w: np.ndarray  # (m, 3) in the left wing frame (z_w = 0)
+    span_fraction: np.ndarray  # (m,)
+    chord_fraction: np.ndarray  # (m,)
+    outline: np.ndarray  # (m,) bool: on the leading or trailing edge, root or tip
+
+
+_POINTS_CACHE: dict[int, tuple[Any, _PlanformPoints]] = {}
+
+
+def _planform_points(planform: Any) -> _PlanformPoints:
+    """:func:`_planform_grid` of ``planform``, kept for the planform object last seen at its address."""
+    hit = _POINTS_CACHE.get(id(planform))
+    if hit is not None and hit[0] is planform:
+        return hit[1]
+    pp = _planform_grid(planform)
+    if len(_POINTS_CACHE) > 64:
+        _POINTS_CACHE.clear()
+    _POINTS_CACHE[id(planform)] = (planform, pp)
+    return pp
+
+
+def _planform_grid(planform: Any) -> _PlanformPoints:
+    y0 = planform.root_cutout
+    y_st = y0 + (planform.span - y0) * (0.5 - 0.5 * np.cos(np.linspace(0.0, math.pi, SPAN_STATIONS)))
+    le, te = planform.edges_at(np.maximum(y_st, y0))
+    r_hat = y_st / planform.span
+    s = np.linspace(0.0, 1.0, CHORD_POINTS)
+    x = le[:, None] + (te - le)[:, None] * s[None, :]
+    y = np.repeat((r_hat * planform.span)[:, None], CHORD_POINTS, axis=1)
+    outline = np.zeros(x.shape, dtype=bool)
+    outline[:, 0] = outline[:, -1] = True
+    outline[0, :] = outline[-1, :] = True
+    pts = np.column_stack([x.ravel(), y.ravel(), np.zeros(x.size)])
+    return _PlanformPoints(
+        pts,
+        np.repeat(r_hat[:, None], CHORD_POINTS, axis=1).ravel(),
+        np.repeat(s[None, :], SPAN_STATIONS, axis=0).ravel(),
+        outline.ravel(),
+    )
+
+
+def _refine(values: np.ndarray, i: int, periodic: bool) -> tuple[float, float]:
+    """Minimum of a sampled smooth function by the parabola through sample ``i`` (the smallest) and its neighbours:
+    (value, fractional index offset in [-1/2, 1/2])."""
+    n = values.shape[0]
+    if periodic:
+        lo, hi = values[(i - 1) % n], values[(i + 1) % n]
+    elif 0 < i < n - 1:
+        lo, hi = values[i - 1], values[i + 1]
+    else:
+        return float(values[i]), 0.0
+    c = values[i]
+    curv = lo - 2.0 * c + hi
+    if curv <= 0.0:
+        return float(c), 0.0
+    d = float(np.clip(0.5 * (lo - hi) / curv, -0.5, 0.5))
+    return float(c - 0.25 * (lo - hi) * d), d
+
+
+def _parabola_drop(x: np.ndarray, y: np.ndarray) -> float:
+    """How far below ``y[1]`` the parabola through three points (``x`` increasing) dips between ``x[0]`` and
+    ``x[2]`` (0 when it is not convex there or ``y[1]`` is not the smallest)."""
+    (x0, x1, x2), (y0, y1, y2) = x, y
+    if not (y1 <= y0 and y1 <= y2) or not (x0 < x1 < x2):
+        return 0.0
+    d01, d12 = (y1 - y0) / (x1 - x0), (y2 - y1) / (x2 - x1)
+    a = (d12 - d01) / (x2 - x0)
+    if a <= 0.0:
+        return 0.0
+    b = d01 - a * (x0 + x1)
+    xv = float(np.clip(-b / (2.0 * a), x0, x2))
+    return max(0.0, float(y1 - (a * xv * xv + b * xv + (y0 - a * x0 * x0 - b * x0))))
+
+
+def _refine_on_grid(g: np.ndarray, j: int, pp: _PlanformPoints) -> float:
+    """The correction (<= 0) of the smallest gap ``g[j]`` on the planform grid (span stations outer, chord points
+    inner) by parabolas through its neighbours along the span and along the chord."""
+    i, c = divmod(j, CHORD_POINTS)
+    drop = 0.0
+    if 0 < i < SPAN_STATIONS - 1:
+        idx = [(i + d) * CHORD_POINTS + c for d in (-1, 0, 1)]
+        drop += _parabola_drop(pp.span_fraction[idx], g[idx])
+    if 0 < c < CHORD_POINTS - 1:
+        idx = [i * CHORD_POINTS + c + d for d in (-1, 0, 1)]
+        drop += _parabola_drop(pp.chord_fraction[idx], g[idx])
+    return -drop
+
+
+def joint_clearance(vehicle: Any, wing_angles: np.ndarray, phase: np.ndarray, periodic: bool = True) -> Clearance:
+    """Clearances of ``vehicle`` flown with joint angles ``wing_angles`` (n, 2, 3) ([left, right] x [sweep,
+    elevation, rotation], rad) at the wingbeat phases ``phase`` (n,) (rad). ``periodic``: the samples cover one
+    wingbeat uniformly (the refinement wraps around)."""
+    q = np.asarray(wing_angles, dtype=float)
+    psi = np.asarray(phase, dtype=float)
+    if q.ndim != 3 or q.shape[1:] != (2, 3) or psi.shape != q.shape[:1] or q.shape[0] < 1:
+        raise invalid("wing_angles/phase", (q.shape, psi.shape), "arrays of shapes (n, 2, 3) and (n,), n >= 1")
+    if not (np.all(np.isfinite(q)) and np.all(np.isfinite(psi))):
+        raise invalid("wing_angles", "non-finite values", "finite joint angles")
+    pp = _planform_points(vehicle.planform)
+    beta = vehicle.stroke_plane_angle
+    hinge_l = vehicle.hinge_b("left")
+    R_l = R_b_w_stack(beta, q[:, 0, :], "left")  # (n, 3, 3)
+    R_r = R_b_w_stack(beta, q[:, 1, :], "right")
+    pts_T = pp.points_w.T  # (3, m)
+    P_l = hinge_l[None, None, :] + np.matmul(R_l, pts_T).transpose(0, 2, 1)  # (n, m, 3) in b
+    P_r = (MIRROR_Y @ hinge_l)[None, None, :] + np.matmul(R_r, pts_T).transpose(0, 2, 1)
+
+    # wing-wing: the gap across the mid-sagittal plane (outline points hold the extremes of a flat plate)
+    o = pp.outline
+    y_l, y_r = P_l[:, o, 1], P_r[:, o, 1]
+    il, ir = np.argmin(y_l, axis=1), np.argmax(y_r, axis=1)
+    rows = np.arange(q.shape[0])
+    gap = y_l[rows, il] - y_r[rows, ir]
+    k = int(np.argmin(gap))
+    gap_ww, dk = _refine(gap, k, periodic)
+    left_closer = y_l[k, il[k]] < -y_r[k, ir[k]]
+    j = np.flatnonzero(o)[il[k] if left_closer else ir[k]]
+    ww = Contact(
+        gap_ww,
+        _phase_fraction(psi, k, dk, periodic),
+        float(pp.span_fraction[j]),
+        float(pp.chord_fraction[j]),
+        "left" if left_closer else "right",
+    )
+
+    # wing-body: radial gap to the axisymmetric profile
+    body = vehicle.body
+    best = (math.inf, 0, 0, "left", 0.0)
+    for side, P in (("left", P_l), ("right", P_r)):
+        Pk = P
+        radius = np.interp(Pk[..., 0], body.profile_x[::-1], body.profile_radius[::-1], left=0.0, right=0.0)
+        g = np.hypot(Pk[..., 1], Pk[..., 2] - body.axis_z) - radius
+        jj = np.argmin(g, axis=1)
+        gmin = g[rows, jj]
+        kk = int(np.argmin(gmin))
+        val, dkk = _refine(gmin, kk, periodic)
+        # the minimum may lie between the planform's grid points (an interior point of the wing nearest a curved
+        # body): refine it along the span and along the chord by a parabola through its grid neighbours
+        val += _refine_on_grid(g[kk], int(jj[kk]), pp)
+        if val < best[0]:
+            best = (val, kk, int(jj[kk]), side, dkk)
+    val, kk, j, side, dkk = best
+    wb = Contact(
+        val, _phase_fraction(psi, kk, dkk, periodic), float(pp.span_fraction[j]), float(pp.chord_fraction[j]), side
+    )
+    return Clearance(ww, wb)
+
+
+def _phase_fraction(psi: np.ndarray, k: int, dk: float, periodic: bool) -> float:
+    n = psi.shape[0]
+    if n > 1:
+        step = (psi[-1] - psi[0]) / (n - 1) if not periodic else TWO_PI / n
+    else:
+        step = 0.0
+    return float(((psi[k] + dk * step) / TWO_PI) % 1.0)
+
+
+def wingbeat_clearance(
+    vehicle: Any, inputs: KinematicInputs | None = None, n_phases: int = DEFAULT_PHASES
+) -> Clearance:
+    """Clearances over one wingbeat of ``vehicle``'s kinematics with constant control ``inputs`` (sweep bias,
+    amplitude and mean-rotation differences, incidence asymmetry, added as in :mod:`fwmav.kinematics`; default
+    none): ``n_phases`` uniform phases, then each gap's smallest sample again on :data:`LOCAL_PHASES` phases over
+    the coarse step on either side, refined by a parabola."""
+    n = int(n_phases)
+    if n < 3:
+        raise invalid("n_phases", n_phases, "at least 3 phases per wingbeat")
+    schedule = FlappingSchedule(vehicle.kinematics, inputs or KinematicInputs())
+    f = schedule.frequency_now()
+
+    def angles(psi: np.ndarray) -> np.ndarray:
+        q, _, _ = schedule.joint_arrays(np.mod(psi, TWO_PI) / (TWO_PI * f))
+        return q
+
+    psi = TWO_PI * np.arange(n) / n
+    coarse = joint_clearance(vehicle, angles(psi), psi, periodic=True)
+    step = TWO_PI / n
+    local = step * np.linspace(-1.0, 1.0, LOCAL_PHASES)
+    psi_ww = TWO_PI * coarse.wing_wing.phase + local
+    psi_wb = TWO_PI * coarse.wing_body.phase + local
+    ww = joint_clearance(vehicle, angles(psi_ww), psi_ww, periodic=False).wing_wing
+    wb = joint_clearance(vehicle, angles(psi_wb), psi_wb, periodic=False).wing_body
+    return Clearance(min(ww, coarse.wing_wing, key=_gap), min(wb, coarse.wing_body, key=_gap))
+
+
+def _gap(c: Contact) -> float:
+    return c.gap_m
+
+
+def input_window(
+    vehicle: Any,
+    name: str,
+    margin_m: float = DEFAULT_MARGIN_M,
+    inputs: KinematicInputs | None = None,
+    limit: float = math.radians(45.0),
+    tol: float = math.radians(0.01),
+    check: str = "both",
+) -> tuple[float, float]:
+    """How far the control input ``name`` (a field of :class:`~fwmav.kinematics.KinematicInputs`: 'phi0',
+    'dphi_amp', 'dalpha0' or 'incidence_asymmetry', rad) can move from its value in ``inputs`` (default none) with
+    the clearance staying at least ``margin_m``: ``(low <= 0, high >= 0)``, offsets from that value, each found by
+    bisection from 0 out to ``limit`` (returned as is when the whole range clears; the gap is taken as one-signed
+    over it). ``check``: 'both' gaps, or only 'wing-wing' or 'wing-body'. Raises
+    :class:`~fwmav.errors.ConfigError` when ``inputs`` themselves do not clear."""
+    if check not in ("both", "wing-wing", "wing-body"):
+        raise invalid("check", check, "'both', 'wing-wing' or 'wing-body'")
+    if name not in ("phi0", "dphi_amp", "dalpha0", "incidence_asymmetry"):
+        raise invalid("input name", name, "'phi0', 'dphi_amp', 'dalpha0' or 'incidence_asymmetry'")
+    base = inputs or KinematicInputs()
+    v0 = float(getattr(base, name))
+
+    def gap(offset: float) -> float:
+        c = wingbeat_clearance(vehicle, base.replace(**{name: v0 + offset}))
+        return {"both": c.minimum_m, "wing-wing": c.wing_wing.gap_m, "wing-body": c.wing_body.gap_m}[check]
+
+    if gap(0.0) < margin_m:
+        c = wingbeat_clearance(vehicle, base)
+        raise invalid(
+            "kinematics", "a wingbeat that does not clear", f"clearance >= {margin_m} m ({c.reason(margin_m)})"
+        )
+    ends = []
+    for sign in (-1.0, 1.0):
+        lo, hi = 0.0, limit
+        if gap(sign * hi) >= margin_m:
+            ends.append(sign * hi)
+            continue
+        while hi - lo > tol:
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if gap(sign * mid) >= margin_m else (lo, mid)
+        ends.append(sign * lo)
+    return ends[0], ends[1]
+
+
+def sweep_bias_window(
+    vehicle: Any,
+    margin_m: float = DEFAULT_MARGIN_M,
+    inputs: KinematicInputs | None = None,
+    limit: float = math.radians(45.0),
+    tol: float = math.radians(0.01),
+    check: str = "both",
+) -> tuple[float, float]:
+    """The sweep-bias offsets (rad) from ``inputs.phi0`` between which the clearance stays at least ``margin_m``
+    (:func:`input_window` for 'phi0')."""
+    return input_window(vehicle, "phi0", margin_m, inputs, limit, tol, check)
+
+
+def root_cutout_for(
+    vehicle: Any,
+    margin_m: float = DEFAULT_MARGIN_M,
+    phi0_range: tuple[float, float] = (0.0, 0.0),
+    resolution_m: float = 1e-4,
+) -> float:
+    """The smallest root cut-out (m, a multiple of ``resolution_m``) with which the wing's surface clears the body by
+    ``margin_m`` over the vehicle's nominal wingbeat with every sweep bias of ``phi0_range`` (rad, sampled at its
+    ends and three points between); 0 when the full planform already does."""
+    from dataclasses import replace
+
+    pf = vehicle.planform
+    biases = np.linspace(phi0_range[0], phi0_range[1], 5)
+
+    def gap(cut: float) -> float:
+        v = vehicle.with_(planform=replace(pf, root_cutout=cut))
+        return min(wingbeat_clearance(v, KinematicInputs(phi0=float(b))).wing_body.gap_m for b in biases)
+
+    if gap(0.0) >= margin_m:
+        return 0.0
+    lo, hi = 0.0, 0.9 * pf.span - resolution_m
+    if gap(hi) < margin_m:
+        raise invalid("wing planform", "no root cut-out up to 0.9 R", f"a wing that clears the body by {margin_m} m")
+    while hi - lo > resolution_m:  # bisection: the gap grows as the cut-out moves out (the root is nearest the body)
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if gap(mid) < margin_m else (lo, mid)
+    return math.ceil(hi / resolution_m - 1e-9) * resolution_m
+
+
+def require_clearance(
+    vehicle: Any,
+    margin_m: float = DEFAULT_MARGIN_M,
+    inputs: KinematicInputs | None = None,
+    what: str = "kinematics",
+) -> Clearance:
+    """:func:`wingbeat_clearance`, raising :class:`ClearanceError` ("<what>: wings collide (clearance -x mm at phase
+    y), margin m mm") when it is below ``margin_m``."""
+    c = wingbeat_clearance(vehicle, inputs)
+    if not c.clears(margin_m):
+        raise ClearanceError(f"{what}: {c.reason(margin_m)}")
+    return c
+
+
+def history_clearance(vehicle: Any, history: Any) -> Clearance:
+    """Clearances over a recorded flight (its ``wing_angles`` and ``phase`` at every step), not the command."""
+    return joint_clearance(vehicle, history.wing_angles, history.phase, periodic=False)
+
+
+__all__ = [
+    "Clearance",
+    "ClearanceError",
+    "require_clearance",
+    "Contact",
+    "DEFAULT_MARGIN_M",
+    "DEFAULT_PHASES",
+    "joint_clearance",
+    "wingbeat_clearance",
+    "history_clearance",
+    "root_cutout_for",
+    "sweep_bias_window",
+    "input_window",
+]

@@ -20,20 +20,15 @@ from __future__ import annotations
 import argparse
 import json
 import platform
-import time
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from fwmav.clearance import history_clearance, wingbeat_clearance
 from fwmav.simulate import State, simulate
 from fwmav.vehicle import hawkmoth
-
-
-def best_of(fn, reps: int) -> float:
-    best = float("inf")
-    for _ in range(reps):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
+from run import best_of  # noqa: E402  (the benchmarks' one timer: best of repetitions)
 
 
 def main() -> None:

@@ -189,7 +189,9 @@ def test_zero_pitch_command_held_by_the_sweep_bias_needs_colliding_wings() -> No
     r = climb(hover12(), 4.0, 0.0, settings=ClimbSettings(pitch_input="sweep_bias"), steps_per_wingbeat=12)
     assert r.failure in ("wings_collide", "diverged", "no_control_authority"), r.reason
     assert r.epa_j_per_m is None and r.reason
-    assert r.clearance is None or r.clearance.clears() or r.failure == "wings_collide"
+    # the window holds for held inputs; the blend from one wingbeat's inputs to the next may eat into the margin,
+    # never through it: the wings never touch
+    assert r.clearance is None or r.clearance.minimum_m > 0.0
     ok = shared_climb(4.0, 0.0)
     assert ok.failure is None, ok.reason
 

@@ -25,7 +25,7 @@ from fwmav.control import (
 from fwmav.errors import ConfigError
 from fwmav.kinematics import KinematicInputs
 
-N = 12  # steps per wingbeat: enough for the structure checks, cheap
+N = 16  # steps per wingbeat, the climbs' default: at 12 the df 1 Hz climb loses its pitch (saturated)
 
 
 def avg(k: int, theta: float, q_nose_up: float = 0.0, u: float = 0.0, T: float = 0.04) -> SimpleNamespace:

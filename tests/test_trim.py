@@ -293,9 +293,9 @@ def test_tethered_loads_average_of_the_last_wingbeats(hover_fast) -> None:
 
 def test_uvlm_trim_judged_against_its_wake_scatter() -> None:
     # a coarse UVLM (2x4 panels per wing, no body, 16 steps, run as asked below the model's minimum) with a
-    # 2-wingbeat wake convected with the segments' own cores (the rule before session 11): the wing meets the wake of
-    # the wingbeat before, which scatters the wingbeat means, so the verification window's tolerance is set by the
-    # measured scatter where that exceeds the stated 1e-3
+    # 2-wingbeat wake convected with the segments' own cores: the wing meets the wake of the wingbeat before, which
+    # scatters the wingbeat means, so the verification window's tolerance is set by the measured scatter where that
+    # exceeds the stated 1e-3; the window follows the runs' five transient wingbeats
     s = TrimSettings(
         steps_per_wingbeat=16,
         model_options={
@@ -310,8 +310,8 @@ def test_uvlm_trim_judged_against_its_wake_scatter() -> None:
     r = trim(speed=0.0, model="uvlm", seed="quasi-steady", settings=s)
     c = r.settling_check
     assert r.converged, r.failure
-    assert c["transient_wingbeats"] == 3 and c["window_wingbeats"] == 8
-    assert len(r.settling) == 11
+    assert c["transient_wingbeats"] == 5 and c["window_wingbeats"] == 8
+    assert len(r.settling) == 13
     sig = np.array(c["scatter_sigma"])
     assert np.all(sig[[0, 2, 4]] > 1e-4)  # a wake model scatters; the quasi-steady one does not
     eff, tol = np.array(c["effective_tolerance"]), np.array(c["stated_tolerance"])

@@ -6,9 +6,41 @@ from fwmav import validation
 
 CASES = validation.all_cases()
 
+#: the lateral control of the spiral climb (see KNOWN_DEVIATIONS)
+SPIRAL_LATERAL = (
+    "the roll channel, designed on lateral wingbeat maps identified at hover and at the planar climb, does not hold "
+    "the -10 deg bank of the climb whose pitch is held by the incidence asymmetry (df 4 Hz, theta_cmd 0.2 rad): the "
+    "roll overshoots, the amplitude difference saturates at its 20 deg limit and the roll diverges about 40 "
+    "wingbeats after the command starts; the planar climb itself rolls away from round-off (1.7x per wingbeat) after "
+    "about 100 wingbeats. Lateral control designed in the banked, turning climb is the open control work"
+)
+
+#: the UVLM's convergence studies on the wing with its root cut-out (see KNOWN_DEVIATIONS)
+CUTOUT_UVLM = (
+    "the UVLM defaults (8 x 16 panels, 2-wingbeat wake) were chosen on Ellington's full outline; the flown wing now "
+    "starts at its 13.8 mm root cut-out, where its chord is 1.4 mean chords, and the root vortex shed there stays "
+    "near the wing: in hover the 2-wingbeat wake bound is 5.6 % from the Richardson value (quick), the forward "
+    "spanwise study 5.0 % at 10 panels, the single-wing wake's spanwise refinement shows no order. The defaults must "
+    "be chosen again on this wing (the aerodynamic-fidelity work)"
+)
+
 #: Cases that fail a criterion of their issue for a documented physical reason. Strict: the day one of them passes,
 #: this test fails and the entry must go.
 KNOWN_DEVIATIONS = {
+    "roll_hold": SPIRAL_LATERAL,
+    "spiral_steady": SPIRAL_LATERAL,
+    "spiral_mirror": SPIRAL_LATERAL,
+    "spiral_footprint": SPIRAL_LATERAL,
+    "spiral_epa": SPIRAL_LATERAL,
+    "trim_forward_gait": "both families are nose-up at every speed and clear by more than 2 mm, and the quasi-steady "
+    "one falls monotonically (38.2, 28.7, 19.5, 10.7, 4.1 deg at 0-3 m/s, quick), but the UVLM forward trims at 0.75 "
+    "and 1.5 m/s do not meet the wake model's settling rule (the half-window means of F_z and M_y differ by 2.2e-4 m "
+    "g against a limit of 1.9e-4) and its body pitch is not monotone (38.0, 37.0, 34.3, 34.9, 31.8 deg, quick 4 x 8 "
+    "lattice); the UVLM and quasi-steady families lie on different branches (3 m/s: 18.3 Hz, stroke plane 55 deg, "
+    "38 mW against 29.3 Hz, 78 deg, 131 mW), the aerodynamic-fidelity work's target",
+    "convergence_wake_hover": CUTOUT_UVLM,
+    "convergence_mesh_single_wing_forward": CUTOUT_UVLM,
+    "convergence_wake_span_single_wing": CUTOUT_UVLM,
     "epa_trend_pitch": "the quasi-steady climbs at a lower pitch command fly faster forward, and the quasi-steady "
     "model's forward flight is expensive: it has no induced inflow, so its free-flight power rises from 96 mW in "
     "hover to 133 mW at 3 m/s where hawkmoths have a flat or J-shaped power curve (Ellington 1991, J. Exp. Biol. "

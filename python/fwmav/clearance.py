@@ -344,17 +344,20 @@ def input_window(
         raise invalid(
             "kinematics", "a wingbeat that does not clear", f"clearance >= {margin_m} m ({c.reason(margin_m)})"
         )
-    ends = []
-    for sign in (-1.0, 1.0):
-        lo, hi = 0.0, limit
-        if gap(sign * hi) >= margin_m:
-            ends.append(sign * hi)
-            continue
-        while hi - lo > tol:
-            mid = 0.5 * (lo + hi)
-            lo, hi = (mid, hi) if gap(sign * mid) >= margin_m else (lo, mid)
-        ends.append(sign * lo)
-    return ends[0], ends[1]
+    low = -_last_passing(lambda x: gap(-x) >= margin_m, limit, tol)
+    return low, _last_passing(lambda x: gap(x) >= margin_m, limit, tol)
+
+
+def _last_passing(ok: Any, limit: float, tol: float) -> float:
+    """The largest x in [0, limit] with ``ok(x)``, by bisection to ``tol``, for a test that holds at 0 and fails
+    beyond some point (``limit`` itself when it holds there)."""
+    if ok(limit):
+        return limit
+    lo, hi = 0.0, limit
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if ok(mid) else (lo, mid)
+    return lo
 
 
 def sweep_bias_window(
@@ -390,13 +393,13 @@ def root_cutout_for(
 
     if gap(0.0) >= margin_m:
         return 0.0
-    lo, hi = 0.0, 0.9 * pf.span - resolution_m
-    if gap(hi) < margin_m:
+    top = 0.9 * pf.span - resolution_m
+    if gap(top) < margin_m:
         raise invalid("wing planform", "no root cut-out up to 0.9 R", f"a wing that clears the body by {margin_m} m")
-    while hi - lo > resolution_m:  # bisection: the gap grows as the cut-out moves out (the root is nearest the body)
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if gap(mid) < margin_m else (lo, mid)
-    return math.ceil(hi / resolution_m - 1e-9) * resolution_m
+    # the gap grows as the cut-out moves out (the root is nearest the body): the last cut-out that still fails,
+    # counted down from the top, is one resolution below the first that clears
+    fails = _last_passing(lambda x: gap(top - x) >= margin_m, top, resolution_m)
+    return math.ceil((top - fails) / resolution_m - 1e-9) * resolution_m
 
 
 def require_clearance(

@@ -1084,24 +1084,7 @@ def climb(
     W = s.window
     clog = pitch_ctrl.log
     sat_frac = float(np.mean([r["saturated"] for r in clog[-W:]])) if clog else 0.0
-    res_kw: dict[str, Any] = {
-        k: None
-        for k in (
-            "epa_j_per_m",
-            "climb_rate_m_s",
-            "forward_speed_m_s",
-            "power_w",
-            "pitch_rad",
-            "phi0_rad",
-            "pitch_input_rad",
-            "settling_time_s",
-            "overshoot",
-            "momentum_power_w",
-            "momentum_epa_j_per_m",
-            "figure_of_merit",
-            "epa_over_mg",
-        )
-    }
+    res_kw: dict[str, Any] = dict.fromkeys(_FLOWN_QUANTITIES)
     weight = float(veh.weight)
     if nwb > 0:
         kk = steady_k if steady_k is not None else nwb - 1
@@ -1119,8 +1102,9 @@ def climb(
             if sat_frac > 0.5 or (pitch_err is not None and pitch_err > s.pitch_tol and sat_frac > 0):
                 failure = "no_control_authority"
                 reason = (
-                    f"the sweep bias is saturated at its limits [{math.degrees(window[0]):.1f}, "
-                    f"{math.degrees(window[1]):.1f}] deg (clearance window and phi0_limit) in "
+                    f"the pitch input ({s.pitch_input.replace('_', ' ')}) is saturated at its limits "
+                    f"[{math.degrees(window[0]):.1f}, {math.degrees(window[1]):.1f}] deg (clearance window and "
+                    f"phi0_limit) in "
                     f"{sat_frac:.0%} of the last {W} wingbeats and the pitch is "
                     f"{math.degrees(res_kw['pitch_rad']):.2f} deg against a command of "
                     f"{math.degrees(th_cmd):.2f} deg: no control authority"
@@ -1134,7 +1118,7 @@ def climb(
                 )
         elif sat_frac > 0.5:
             failure = "no_control_authority"
-            reason = f"steady but the sweep bias is saturated in {sat_frac:.0%} of the window"
+            reason = f"steady but the pitch input is saturated in {sat_frac:.0%} of the window"
     if failure is None and steady_k is not None:
         P, w = res_kw["power_w"], res_kw["climb_rate_m_s"]
         if not w > 0:
@@ -1192,6 +1176,24 @@ def climb(
     )
 
 
+#: the :class:`ClimbResult` fields measured on the flown climb (None until measured)
+_FLOWN_QUANTITIES = (
+    "epa_j_per_m",
+    "climb_rate_m_s",
+    "forward_speed_m_s",
+    "power_w",
+    "pitch_rad",
+    "phi0_rad",
+    "pitch_input_rad",
+    "settling_time_s",
+    "overshoot",
+    "momentum_power_w",
+    "momentum_epa_j_per_m",
+    "figure_of_merit",
+    "epa_over_mg",
+)
+
+
 def _collided(
     trim_result: Any,
     df: float,
@@ -1204,23 +1206,7 @@ def _collided(
 ) -> ClimbResult:
     """The result of a climb that is not flown: its trimmed inputs would make the wings collide."""
     veh = trim_result.vehicle
-    nothing = dict.fromkeys(
-        (
-            "epa_j_per_m",
-            "climb_rate_m_s",
-            "forward_speed_m_s",
-            "power_w",
-            "pitch_rad",
-            "phi0_rad",
-            "pitch_input_rad",
-            "settling_time_s",
-            "overshoot",
-            "momentum_power_w",
-            "momentum_epa_j_per_m",
-            "figure_of_merit",
-            "epa_over_mg",
-        )
-    )
+    nothing = dict.fromkeys(_FLOWN_QUANTITIES)
     return ClimbResult(
         df_hz=df,
         theta_cmd_rad=th_cmd,

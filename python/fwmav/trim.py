@@ -242,10 +242,11 @@ ANCHOR_TOL = 1e-4
 LONGITUDINAL_CRITERIA = ("Fx", "Fz", "My")
 LATERAL_CRITERIA = ("Fy", "Mx", "Mz")
 
-#: tethered wingbeats per run by model (the UVLM wake needs a few wingbeats to settle: in a tethered hover run of
-#: the quasi-steady trim at 30 steps per wingbeat the first three wingbeat means of F_x/(m g) are +0.011, -0.014,
-#: +0.019 and the later ones scatter by 0.0024 about +0.001; so 3 transient + 2 averaged wingbeats)
-DEFAULT_WINGBEATS_PER_RUN = {"quasi-steady": 2, "uvlm": 5, "none": 1}
+#: tethered wingbeats per run by model: the UVLM wake needs a few wingbeats to settle. On the built-in hawkmoth's
+#: hover trim (8 x 16 panels, 30 steps, 2-wingbeat wake) with 3 transient wingbeats the verification window's F_z
+#: still drifts (+2.4e-3 m g between the halves of wingbeats 4-11, against a limit of 1.6e-3) and the trim fails;
+#: with 5 the drift is 2.3e-4 m g and it converges. So 5 transient + 2 averaged wingbeats
+DEFAULT_WINGBEATS_PER_RUN = {"quasi-steady": 2, "uvlm": 7, "none": 1}
 #: wingbeats at the end of each Newton run whose mean is the residual
 DEFAULT_AVERAGE_WINGBEATS = {"quasi-steady": 1, "uvlm": 2, "none": 1}
 #: wingbeats of the window of the verification run (after the same transient) whose mean, scatter and drift decide

@@ -55,6 +55,12 @@ pub const GEOMETRY_TOL: f64 = 1e-9;
 /// below what distinguishes a grazing contact from a wing passing through its partner.
 pub const DEPTH_SAMPLE: f64 = 2e-4;
 
+/// Smallest penetration depth reported, as a fraction of the pair's size (1e-7 m for a 0.1 m wing pair). ASSUMED: a
+/// common piece whose sampled depth stays below it is a contact at a corner or along a shared edge whose sections
+/// carry the round-off of the posed nodes (measured: 4.0 x GEOMETRY_TOL for two coplanar wing halves sharing their
+/// root chord, just above the contact tolerance), far below any depth by which wings pass through each other.
+pub const REPORT_DEPTH: f64 = 1e-6;
+
 /// Most depth samples along one common segment. ASSUMED: bounds the cost of the error path on a coarse mesh over a
 /// small pair (a common segment is at most a panel diagonal long, and 256 samples of a 5 mm diagonal are 20 µm apart).
 const MAX_SEGMENT_SAMPLES: usize = 256;
@@ -481,8 +487,8 @@ pub fn find_intersection(first: &PosedLattice, second: &PosedLattice) -> Option<
         }
     }
     // A piece that is not a contact reaches past the tolerance somewhere; one whose sampled depth is still within
-    // it is a contact at a corner that the boundary test could not see (points on two boundary segments).
-    best.filter(|i| i.depth_m > contact_tol)
+    // REPORT_DEPTH is a contact at a corner that the boundary test could not see (points on two boundary segments).
+    best.filter(|i| i.depth_m > contact_tol.max(REPORT_DEPTH * size))
 }
 
 #[cfg(test)]

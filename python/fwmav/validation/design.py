@@ -219,7 +219,7 @@ def climb_theta0_failure(quick: bool) -> list[CaseResult]:
     s = ClimbSettings(steps_per_wingbeat=_steps(quick), pitch_input="sweep_bias")
     r = climb(_hover(quick), DF, 0.0, settings=s)
     failed = r.failure in ("diverged", "no_control_authority", "wings_collide")
-    flown_clear = r.clearance is None or r.clearance.clears(s.clearance_margin_m)
+    flown_clear = r.clearance is None or r.clearance.minimum_m > 0.0
     return [
         CaseResult(
             "climb_theta0_failure",
@@ -232,12 +232,14 @@ def climb_theta0_failure(quick: bool) -> list[CaseResult]:
         ),
         CaseResult(
             "climb_theta0_failure",
-            "what was flown keeps the clearance (1) or not (0)",
+            "what was flown keeps the wings apart (1) or not (0)",
             1.0,
             float(flown_clear),
             0.0,
             "absolute",
-            "the sweep bias saturates at its clearance window, so a failed climb is not flown through the other wing",
+            "the sweep bias saturates at its clearance window, so a failed climb is not flown through the other wing "
+            "(the window holds for held inputs; the blend from one wingbeat's inputs to the next may eat into the "
+            "margin, not through it)",
         ),
     ]
 

@@ -348,7 +348,12 @@ def symmetric_pair_asymmetry(wake: str, wingbeats: int, steps: int, n_chord: int
 
     f, span, chord = 26.0, 0.0485, 0.0184
     mesh = uvlm.SurfaceMesh.rectangular(span, chord, n_chord, n_span, span_spacing="cosine")
-    sim = uvlm.Simulation([mesh, mesh], wake=wake, wake_max_rows=None, core_radius_m=0.1 * chord)
+    # the two plates flap about one hinge on the mid-plane: swept mirror-symmetrically their roots overlap around
+    # it, which the lattices' intersection check (for wings that must stay apart) is switched off for; what this
+    # case checks is the symmetry of the numerics
+    sim = uvlm.Simulation(
+        [mesh, mesh], wake=wake, wake_max_rows=None, core_radius_m=0.1 * chord, intersection_check="off"
+    )
     dt = 1.0 / (f * steps)
     worst, lift = 0.0, 0.0
     for n in range(wingbeats * steps):

@@ -295,7 +295,7 @@ def test_uvlm_trim_judged_against_its_wake_scatter() -> None:
     # a coarse UVLM (2x4 panels per wing, no body, 16 steps, run as asked below the model's minimum) with a
     # 2-wingbeat wake convected with the segments' own cores: the wing meets the wake of the wingbeat before, which
     # scatters the wingbeat means, so the verification window's tolerance is set by the measured scatter where that
-    # exceeds the stated 1e-3; the window follows the runs' five transient wingbeats
+    # exceeds the stated 1e-3; the window follows the runs' seven transient wingbeats
     s = TrimSettings(
         steps_per_wingbeat=16,
         model_options={
@@ -310,8 +310,8 @@ def test_uvlm_trim_judged_against_its_wake_scatter() -> None:
     r = trim(speed=0.0, model="uvlm", seed="quasi-steady", settings=s)
     c = r.settling_check
     assert r.converged, r.failure
-    assert c["transient_wingbeats"] == 5 and c["window_wingbeats"] == 8
-    assert len(r.settling) == 13
+    assert c["transient_wingbeats"] == 7 and c["window_wingbeats"] == 8
+    assert len(r.settling) == 15
     sig = np.array(c["scatter_sigma"])
     assert np.all(sig[[0, 2, 4]] > 1e-4)  # a wake model scatters; the quasi-steady one does not
     eff, tol = np.array(c["effective_tolerance"]), np.array(c["stated_tolerance"])
@@ -396,7 +396,9 @@ def _rough_wake_loads(sigma: float, jump: float):
 def test_newton_stall_at_the_noise_floor_is_decided_by_the_window(monkeypatch) -> None:
     import fwmav.trim as T
 
-    s = TrimSettings(steps_per_wingbeat=30, periodic="none")
+    # 5-wingbeat runs, so that the stand-in's scatter sequence (the same in every run) is the one the case was built
+    # on, whatever the model's default run length
+    s = TrimSettings(steps_per_wingbeat=30, periodic="none", wingbeats_per_run=5)
     # scatter 0.01 m g per wingbeat, jumps of 3e-3: Newton on the 2-wingbeat means stalls above 1e-3 but inside their
     # noise floor (2 sigma/sqrt 2), so the 8-wingbeat window (after polishing on its mean) decides
     monkeypatch.setattr(T, "tethered_loads", _rough_wake_loads(0.01, 3e-3))

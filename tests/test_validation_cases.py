@@ -32,12 +32,6 @@ KNOWN_DEVIATIONS = {
     "spiral_mirror": SPIRAL_LATERAL,
     "spiral_footprint": SPIRAL_LATERAL,
     "spiral_epa": SPIRAL_LATERAL,
-    "trim_forward_gait": "both families are nose-up at every speed and clear by more than 2 mm, and the quasi-steady "
-    "one falls monotonically (38.2, 28.7, 19.5, 10.7, 4.1 deg at 0-3 m/s, quick), but the UVLM forward trims at 0.75 "
-    "and 1.5 m/s do not meet the wake model's settling rule (the half-window means of F_z and M_y differ by 2.2e-4 m "
-    "g against a limit of 1.9e-4) and its body pitch is not monotone (38.0, 37.0, 34.3, 34.9, 31.8 deg, quick 4 x 8 "
-    "lattice); the UVLM and quasi-steady families lie on different branches (3 m/s: 18.3 Hz, stroke plane 55 deg, "
-    "38 mW against 29.3 Hz, 78 deg, 131 mW), the aerodynamic-fidelity work's target",
     "convergence_wake_hover": CUTOUT_UVLM,
     "convergence_mesh_single_wing_forward": CUTOUT_UVLM,
     "convergence_wake_span_single_wing": CUTOUT_UVLM,

@@ -242,11 +242,13 @@ ANCHOR_TOL = 1e-4
 LONGITUDINAL_CRITERIA = ("Fx", "Fz", "My")
 LATERAL_CRITERIA = ("Fy", "Mx", "Mz")
 
-#: tethered wingbeats per run by model: the UVLM wake needs a few wingbeats to settle. On the built-in hawkmoth's
-#: hover trim (8 x 16 panels, 30 steps, 2-wingbeat wake) with 3 transient wingbeats the verification window's F_z
-#: still drifts (+2.4e-3 m g between the halves of wingbeats 4-11, against a limit of 1.6e-3) and the trim fails;
-#: with 5 the drift is 2.3e-4 m g and it converges. So 5 transient + 2 averaged wingbeats
-DEFAULT_WINGBEATS_PER_RUN = {"quasi-steady": 2, "uvlm": 7, "none": 1}
+#: tethered wingbeats per run by model: the UVLM wake needs a few wingbeats to settle. On the built-in hawkmoth
+#: (30 steps, 2-wingbeat wake) with 3 transient wingbeats the hover verification window's F_z still drifts (+2.4e-3
+#: m g between the halves of wingbeats 4-11 at 8 x 16 panels, against a limit of 1.6e-3) and the trim fails; with 5
+#: the hover converges but the forward trims at 0.75 and 1.5 m/s still drift (2.2e-4 m g against 1.9e-4, 4 x 8
+#: panels); with 7 every trim of the 0-3 m/s family converges (validation case trim_forward_gait). So 7 transient +
+#: 2 averaged wingbeats
+DEFAULT_WINGBEATS_PER_RUN = {"quasi-steady": 2, "uvlm": 9, "none": 1}
 #: wingbeats at the end of each Newton run whose mean is the residual
 DEFAULT_AVERAGE_WINGBEATS = {"quasi-steady": 1, "uvlm": 2, "none": 1}
 #: wingbeats of the window of the verification run (after the same transient) whose mean, scatter and drift decide

@@ -360,19 +360,6 @@ def _last_passing(ok: Any, limit: float, tol: float) -> float:
     return lo
 
 
-def sweep_bias_window(
-    vehicle: Any,
-    margin_m: float = DEFAULT_MARGIN_M,
-    inputs: KinematicInputs | None = None,
-    limit: float = math.radians(45.0),
-    tol: float = math.radians(0.01),
-    check: str = "both",
-) -> tuple[float, float]:
-    """The sweep-bias offsets (rad) from ``inputs.phi0`` between which the clearance stays at least ``margin_m``
-    (:func:`input_window` for 'phi0')."""
-    return input_window(vehicle, "phi0", margin_m, inputs, limit, tol, check)
-
-
 def root_cutout_for(
     vehicle: Any,
     margin_m: float = DEFAULT_MARGIN_M,
@@ -432,6 +419,5 @@ __all__ = [
     "wingbeat_clearance",
     "history_clearance",
     "root_cutout_for",
-    "sweep_bias_window",
     "input_window",
 ]

@@ -11,8 +11,8 @@ SPIRAL_LATERAL = (
     "the roll channel, designed on lateral wingbeat maps identified at hover and at the planar climb, does not hold "
     "the -10 deg bank of the climb whose pitch is held by the incidence asymmetry (df 4 Hz, theta_cmd 0.2 rad): the "
     "roll overshoots, the amplitude difference saturates at its 20 deg limit and the roll diverges about 40 "
-    "wingbeats after the command starts; the planar climb itself rolls away from round-off (1.7x per wingbeat) after "
-    "about 100 wingbeats. Lateral control designed in the banked, turning climb is the open control work"
+    "wingbeats after the command starts (the planar climb stays planar to 1e-14 rad). Lateral control designed in "
+    "the banked, turning climb is the open control work"
 )
 
 #: the UVLM's convergence studies on the wing with its root cut-out (see KNOWN_DEVIATIONS)

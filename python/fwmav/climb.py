@@ -755,12 +755,12 @@ def _motions_close(a: Any, b: Any) -> bool:
 
 
 class SymmetricLoads(AeroModel):
-    """Wraps an aerodynamic model and returns its loads made mirror-symmetric about the plane y_G = 0: each wing
-    gets the mean of its own load and the mirror image of the other's (forces mirror as ``M f``, moments about the
-    hinges as pseudovectors ``-M m``, ``M = diag(1, -1, 1)``), the body's side force and its roll and yaw moments
-    are removed. For a symmetric motion this changes the loads by round-off only; what it removes is the lateral
-    aerodynamic response, so round-off cannot seed the (unstable) lateral modes and the run stays in the plane of
-    symmetry: the paper's 2-D climb (§4). The lateral dynamics are the spiral issue's, with its roll controller.
+    """Wraps an aerodynamic model and returns its loads made mirror-symmetric about the body's x-z plane: in body
+    axes each wing gets the mean of its own load and the mirror image of the other's (forces mirror as ``M f``,
+    moments about the hinges as pseudovectors ``-M m``, ``M = diag(1, -1, 1)``), the body's side force and its roll
+    and yaw moments are removed. For a symmetric motion this changes the loads by round-off only; what it removes is
+    the lateral aerodynamic response, so round-off cannot seed the (unstable) lateral modes and the run stays in the
+    plane of symmetry: the paper's 2-D climb (§4). The lateral dynamics are the spiral's, with its roll controller.
 
     The inner model also sees a symmetric motion: when the right wing's motion is the mirror image of the left's
     within :data:`SYMMETRIC_MOTION_TOL` (the flight loop's round-off, ~1e-17 here), it is given the exact mirror
@@ -783,11 +783,18 @@ class SymmetricLoads(AeroModel):
                 wings = {**wings, "right": right}
         loads = self.inner.step(t, dt, body, wings)
         F, M = loads.as_arrays()
+        # mirrored through the body's own x-z plane (in body axes): a load pair symmetric there has no roll or yaw
+        # moment about the centre of mass whatever the attitude, so a lateral deviation of round-off size finds no
+        # lateral response to feed on (mirrored through the plane y_G = 0 instead, the pair of a slightly yawed body
+        # has a yaw moment of thrust times hinge offset, which grew the roll and yaw of a planar climb held by the
+        # incidence asymmetry by 1.2x per wingbeat)
+        R = np.eye(3) if body is None else np.asarray(body.R_G_b, dtype=float)  # no body given: G axes
+        Fb, Mb = F @ R, M @ R  # rows in body axes
         Mi = np.array([1.0, -1.0, 1.0])
-        fl = 0.5 * (F[0] + Mi * F[1])
-        ml = 0.5 * (M[0] - Mi * M[1])
-        F2 = np.array([fl, Mi * fl, [F[2, 0], 0.0, F[2, 2]]])
-        M2 = np.array([ml, -Mi * ml, [0.0, M[2, 1], 0.0]])
+        fl = 0.5 * (Fb[0] + Mi * Fb[1])
+        ml = 0.5 * (Mb[0] - Mi * Mb[1])
+        F2 = np.array([fl, Mi * fl, [Fb[2, 0], 0.0, Fb[2, 2]]]) @ R.T
+        M2 = np.array([ml, -Mi * ml, [0.0, Mb[2, 1], 0.0]]) @ R.T
         out = AeroLoads.from_arrays(F2, M2)
         out.extras = loads.extras
         return out

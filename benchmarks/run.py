@@ -7,7 +7,8 @@ Figures (JSON keys):
   interactions per second, on random segments as in the C reference, with the C reference's law (Scully core,
   eps^2 = r_c^2); ``..._vatistas2`` the same for the solver's default core (one more square root per interaction).
 - ``c_reference_interactions_per_s_1thread`` / ``_2threads`` and ``kernel_ratio_vs_c_reference``: the same kernel
-  written in C (``shared/bench/biot_savart_limit.c``, compiled here with gcc -O3 -march=native -ffast-math -fopenmp)
+  written in C (``benchmarks/reference/biot_savart_limit.c``, compiled here with gcc -O3 -march=native -ffast-math
+  -fopenmp)
   and Rust/C at 2 threads (target >= 0.6); ``kernel_ratio_vs_c_reference_vatistas2`` Rust's default core over C.
 - ``step_speedup_vs_numpy``: one full UVLM step of a flapping wing pair with a wake, Rust over the straightforward
   numpy implementation in ``benchmarks/numpy_uvlm.py`` (target >= 20).
@@ -37,7 +38,7 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
-C_REFERENCE = HERE.parent.parent / "shared" / "bench" / "biot_savart_limit.c"
+C_REFERENCE = HERE / "reference" / "biot_savart_limit.c"
 
 
 def best_of(fn, reps: int) -> float:

@@ -8,7 +8,8 @@ import pytest
 
 from fwmav.validation.uvlm import garrick_plunge_thrust, theodorsen_function, theodorsen_pitch_lift
 
-#: Theodorsen's C(k) = F + iG tabulated in ../shared/reference/validation-targets.md.
+#: Theodorsen's C(k) = F + iG = H1(k) / (H1(k) + i H0(k)), H_n the Hankel functions of the second kind (Theodorsen
+#: 1935, NACA Report 496), tabulated to four decimals.
 TABLE = {
     0.05: (0.9090, -0.1306),
     0.1: (0.8319, -0.1723),

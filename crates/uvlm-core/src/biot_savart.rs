@@ -13,7 +13,7 @@
 //!   show n = 2 is within a few percent of the Lamb–Oseen profile and fits measured tip vortices: the default.
 //!   Denominator sqrt(|r1×r2|⁴ + r_c⁴|r0|⁴). Its error against a singular line at distance h is (r_c/h)⁴/2.
 //! * [`VortexCore::Scully`]: Vatistas n = 1 (Scully 1975 / Kaufmann), v_θ = Γ r/(2π(r_c² + r²)); the algebraic
-//!   regularisation of `shared/bench/biot_savart_limit.c` with ε² = r_c². Denominator |r1×r2|² + r_c²|r0|².
+//!   regularisation of `benchmarks/reference/biot_savart_limit.c` with ε² = r_c². Denominator |r1×r2|² + r_c²|r0|².
 //! * [`VortexCore::Rankine`]: solid-body rotation inside r_c, potential outside. Denominator max(|r1×r2|², r_c²|r0|²).
 //!
 //! Core growth with wake age τ (Squire 1965; Lamb–Oseen diffusion, Bhagwat & Leishman 2002 eq. 13):

@@ -704,6 +704,27 @@ def gain_schedule(
     return ScheduledLQIGains(pts, float(df_hz), float(theta_cmd_rad))
 
 
+def schedule_for(
+    trim_result: Any,
+    df_hz: float,
+    theta_cmd_rad: float,
+    settings: ClimbSettings,
+    hover_point: SchedulePoint | None = None,
+) -> ScheduledLQIGains:
+    """:func:`gain_schedule` of a climb flown with ``settings``: their design points, step, pitch input and clearance
+    margin (``hover_point`` as there)."""
+    return gain_schedule(
+        trim_result,
+        df_hz,
+        theta_cmd_rad,
+        sigmas=settings.schedule_points,
+        steps_per_wingbeat=settings.steps_per_wingbeat,
+        hover_point=hover_point,
+        pitch_input=settings.pitch_input,
+        clearance_margin_m=settings.clearance_margin_m,
+    )
+
+
 # --- the climb ------------------------------------------------------------------------------------------------------
 
 
@@ -1019,15 +1040,7 @@ def climb(
         if law == "pid":
             gains, _ = gains_for_trim(trim_result, steps_per_wingbeat=s.steps_per_wingbeat, log=log)
         else:
-            gains = gain_schedule(
-                trim_result,
-                df,
-                th_cmd,
-                steps_per_wingbeat=s.steps_per_wingbeat,
-                sigmas=s.schedule_points,
-                pitch_input=s.pitch_input,
-                clearance_margin_m=s.clearance_margin_m,
-            )
+            gains = schedule_for(trim_result, df, th_cmd, s)
     theta_hover = float(trim_result.body_pitch_rad)
     ff_points = _trimmed_points(gains, trim_result)
     try:

@@ -82,9 +82,9 @@ BLEND_MEAN = 0.5
 LONGITUDINAL_STATES = ("u", "w", "q", "theta")
 
 
-#: the inputs a pitch channel may act through: the sweep bias (paper Eq. 10) or the half-stroke incidence asymmetry
-#: of the forward-flight gait (:mod:`fwmav.kinematics`)
-PITCH_INPUTS = ("phi0", "incidence_asymmetry")
+#: the KinematicInputs fields a pitch channel may act through (fwmav.climb.PITCH_INPUTS names them for a climb): the
+#: sweep bias (paper Eq. 10) or the half-stroke incidence asymmetry of the forward-flight gait (:mod:`fwmav.kinematics`)
+PITCH_INPUT_FIELDS = ("phi0", "incidence_asymmetry")
 
 
 def phi0_bounds(phi0_limit: float, phi0_window: tuple[float, float] | None) -> tuple[float, float]:
@@ -566,7 +566,7 @@ class WingbeatMap:
     T: float
     source: str
     runs: int = 0
-    #: the control input φ of the map (:data:`PITCH_INPUTS`)
+    #: the control input φ of the map (:data:`PITCH_INPUT_FIELDS`)
     input_name: str = "phi0"
 
     @classmethod
@@ -678,9 +678,9 @@ def identify_wingbeat_map_at(
     runs; 0.5° of sweep bias held over one wingbeat, and blended in over the second wingbeat of two-wingbeat
     runs. 14 runs, 18 wingbeats in all; ``central=False``: forward differences, 8 runs, 10 wingbeats (the averaged
     dynamics are smooth: the two agree to about 1 % at the hover trim). ``input_name``: the control input whose
-    0.5° steps give Γ and D (:data:`PITCH_INPUTS`: the sweep bias 'phi0', default, or 'incidence_asymmetry')."""
-    if input_name not in PITCH_INPUTS:
-        raise invalid("input_name", input_name, f"one of {', '.join(PITCH_INPUTS)}")
+    0.5° steps give Γ and D (:data:`PITCH_INPUT_FIELDS`: the sweep bias 'phi0', default, or 'incidence_asymmetry')."""
+    if input_name not in PITCH_INPUT_FIELDS:
+        raise invalid("input_name", input_name, f"one of {', '.join(PITCH_INPUT_FIELDS)}")
     from fwmav.frames import R_G_b_from_euler, euler_from_R_G_b
     from fwmav.simulate import simulate
 
@@ -988,7 +988,7 @@ class ScheduledLQIGains:
 
     @property
     def input_name(self) -> str:
-        """The control input the schedule's maps and gains act through (:data:`PITCH_INPUTS`)."""
+        """The control input the schedule's maps and gains act through (:data:`PITCH_INPUT_FIELDS`)."""
         return self.points[-1].gains.wmap.input_name
 
     k1 = property(lambda self: self.final.k1)
@@ -1080,9 +1080,9 @@ class ScheduledLQIPitchController:
     ``φ0 = φ0_ref - K(σ) [ξ̂_{k+1}, φ_{k-1} - φ0_ref, z_k]``, saturation ``phi0_limit`` with conditional
     integration. ``turning``: measure in the heading frame with the Euler pitch rate
     (:func:`longitudinal_measurement`; the spiral climb, :mod:`fwmav.spiral`), default the planar measurement.
-    The channel acts through the input of its schedule's wingbeat maps (``gains.input_name``, :data:`PITCH_INPUTS`)
-    and owns it; ``phi0_window`` is then that input's clearance window (rad, absolute), ``phi0_limit`` its outer
-    limit."""
+    The channel acts through the input of its schedule's wingbeat maps (``gains.input_name``,
+    :data:`PITCH_INPUT_FIELDS`) and owns it; ``phi0_window`` is then that input's clearance window (rad, absolute),
+    ``phi0_limit`` its outer limit."""
 
     gains: ScheduledLQIGains
     ramp_wingbeats: int = RAMP_WINGBEATS
@@ -1183,7 +1183,7 @@ __all__ = [
     "ScheduledLQIPitchController",
     "FrequencyRamp",
     "phi0_bounds",
-    "PITCH_INPUTS",
+    "PITCH_INPUT_FIELDS",
     "ramp_progress",
     "PHI0_LIMIT",
     "RAMP_WINGBEATS",

@@ -96,21 +96,12 @@ class GridPointFn:
     law: str = "lqi"
 
     def __call__(self, point: dict[str, Any]) -> dict[str, Any]:
-        from fwmav.climb import climb, gain_schedule
+        from fwmav.climb import climb, schedule_for
 
         df, th = float(point["df_hz"]), float(point["theta_cmd_rad"])
         s = self.settings
         if self.law == "lqi":
-            gains = gain_schedule(
-                self.hover,
-                df,
-                th,
-                sigmas=s.schedule_points,
-                steps_per_wingbeat=s.steps_per_wingbeat,
-                hover_point=self.control,
-                pitch_input=s.pitch_input,
-                clearance_margin_m=s.clearance_margin_m,
-            )
+            gains = schedule_for(self.hover, df, th, s, self.control)
         else:
             gains = self.control
         r = climb(self.hover, df, th, model=self.model, gains=gains, settings=s, keep_history=True)
@@ -921,19 +912,10 @@ def run_design(
     t4 = time.perf_counter()
     dclimb = None
     if designed is not None:
-        from fwmav.climb import gain_schedule
+        from fwmav.climb import schedule_for
 
         dgains = (
-            gain_schedule(
-                hover,
-                designed.df_hz,
-                designed.theta_cmd_rad,
-                sigmas=settings.schedule_points,
-                steps_per_wingbeat=settings.steps_per_wingbeat,
-                hover_point=hover_point,
-            )
-            if law == "lqi"
-            else pid
+            schedule_for(hover, designed.df_hz, designed.theta_cmd_rad, settings, hover_point) if law == "lqi" else pid
         )
         dclimb = climb(hover, designed.df_hz, designed.theta_cmd_rad, model=model, gains=dgains, settings=settings)
         dclimb.save(out / "designed")

@@ -994,24 +994,13 @@ def build_report(
 def _simulate_designed(d: StoredDesign) -> Any:
     """The designed point's climb flown again, as :func:`fwmav.design.run_design` flies it (the design's
     settings, model, law and hover controller)."""
-    from fwmav.climb import climb, gain_schedule
+    from fwmav.climb import climb, schedule_for
     from fwmav.design import hover_control
 
     s = d.settings
     pid, hover_point, _ = hover_control(d.hover, steps_per_wingbeat=s.steps_per_wingbeat, pitch_input=s.pitch_input)
     p = d.designed
-    gains = (
-        gain_schedule(
-            d.hover,
-            p.df_hz,
-            p.theta_cmd_rad,
-            sigmas=s.schedule_points,
-            steps_per_wingbeat=s.steps_per_wingbeat,
-            hover_point=hover_point,
-        )
-        if d.law == "lqi"
-        else pid
-    )
+    gains = schedule_for(d.hover, p.df_hz, p.theta_cmd_rad, s, hover_point) if d.law == "lqi" else pid
     return climb(d.hover, p.df_hz, p.theta_cmd_rad, model=d.model, gains=gains, settings=s)
 
 

@@ -46,7 +46,7 @@ def parse_one(text: str, option: str, units: dict[str, float]) -> float:
 def run(args: argparse.Namespace) -> int:
     import sys
 
-    from fwmav.climb import ClimbSettings, climb, gain_schedule
+    from fwmav.climb import ClimbSettings, climb, schedule_for
     from fwmav.design import check_grid, hover_control
     from fwmav.sweep import ANGLE_UNITS, FREQUENCY_UNITS
     from fwmav.trim import TrimSettings, trim
@@ -78,14 +78,7 @@ def run(args: argparse.Namespace) -> int:
     )
     say("paper Eq. 10 at hover: " + pid.report())
     if args.law == "lqi":
-        gains = gain_schedule(
-            hover,
-            df,
-            theta,
-            sigmas=settings.schedule_points,
-            steps_per_wingbeat=settings.steps_per_wingbeat,
-            hover_point=hover_point,
-        )
+        gains = schedule_for(hover, df, theta, settings, hover_point)
     else:
         gains = pid
     say(gains.report())

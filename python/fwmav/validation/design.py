@@ -42,18 +42,11 @@ def _hover_point(quick: bool) -> Any:
 
 @lru_cache(maxsize=16)
 def _climb(quick: bool, df: float, theta: float) -> Any:
-    from fwmav.climb import ClimbSettings, climb, gain_schedule
+    from fwmav.climb import ClimbSettings, climb, schedule_for
 
     s = ClimbSettings(steps_per_wingbeat=_steps(quick))
     hv = _hover(quick)
-    g = gain_schedule(
-        hv,
-        df,
-        theta,
-        sigmas=s.schedule_points,
-        steps_per_wingbeat=s.steps_per_wingbeat,
-        hover_point=_hover_point(quick)[1],
-    )
+    g = schedule_for(hv, df, theta, s, _hover_point(quick)[1])
     return climb(hv, df, theta, gains=g, settings=s, keep_history=False)
 
 
@@ -327,7 +320,7 @@ def design_feasible(quick: bool) -> list[CaseResult]:
     :func:`fwmav.clearance.history_clearance` (the recorded wing angles and phases, not the command), independently
     of the clearance the grid stored; the designed point's climb is the one the design re-simulated."""
     from fwmav.clearance import history_clearance
-    from fwmav.climb import climb, gain_schedule
+    from fwmav.climb import climb, schedule_for
     from fwmav.design import clearance_from_record, hover_control
 
     res, s = _design(quick)
@@ -356,14 +349,7 @@ def design_feasible(quick: bool) -> list[CaseResult]:
         if d is not None and (p.df_hz, p.theta_cmd_rad) == (d.df_hz, d.theta_cmd_rad) and res.designed_climb:
             history = res.designed_climb.history
         else:
-            g = gain_schedule(
-                hv,
-                p.df_hz,
-                p.theta_cmd_rad,
-                sigmas=s.schedule_points,
-                steps_per_wingbeat=s.steps_per_wingbeat,
-                hover_point=hover_point,
-            )
+            g = schedule_for(hv, p.df_hz, p.theta_cmd_rad, s, hover_point)
             history = climb(hv, p.df_hz, p.theta_cmd_rad, gains=g, settings=s, keep_history=True).history
         if history is None:
             raise AssertionError(f"the feasible climb df {p.df_hz:g} Hz, theta {p.theta_cmd_rad:g} rad kept no history")
